@@ -13,8 +13,8 @@ import numpy as np
 
 from typing import NamedTuple
 
-from . import drives, fast, states
-from .newton_euler import rnea
+from . import drives, states
+from .newton_euler import ne_alpha
 from .robot import Robot
 
 
@@ -34,9 +34,10 @@ def ne(robot: Robot, q, qd, qdd, *, gravity: bool = True, wrench=None,
     """
     n = robot.n
     if (wrench is None and type(q) is type(qd) is type(qdd) is np.ndarray
-            and q.shape == qd.shape == qdd.shape == (n,) and fast.usable(q, qd, qdd)):
-        # one state, as a controller calls it: straight to the compiled kernel
-        return fast.ne(robot, q.reshape(1, n), qd.reshape(1, n), qdd.reshape(1, n), None, gravity, drives=True)[0]
+            and q.shape == qd.shape == qdd.shape == (n,) and q.dtype == qd.dtype == qdd.dtype == np.float64):
+        # one state, as a controller calls it: no broadcasting to do
+        return ne_alpha(robot, q.reshape(1, n), qd.reshape(1, n), qdd.reshape(1, n), gravity=gravity,
+                        motor_inertia=True, friction=True)[0]
     arrays = {k: states.as_vectors(v, robot.n, k, robot.name)
               for k, v in (("q", q), ("qd", qd), ("qdd", qdd))}
     if wrench is not None:
@@ -46,11 +47,8 @@ def ne(robot: Robot, q, qd, qdd, *, gravity: bool = True, wrench=None,
                              f"(frames: {', '.join(robot.frames)})")
     lead, flat = states.broadcast_arrays(arrays)
     q, qd, qdd = flat[:3]
-    w = flat[3] if wrench is not None else None
-    if w is None and fast.usable(q, qd, qdd):
-        return fast.ne(robot, q, qd, qdd, None, gravity, drives=True).reshape(lead + (robot.n,))
-    u = (rnea(robot, q, qd, qdd, gravity=gravity, wrench=w, wrench_frame=wrench_frame)
-         + drives.motor_inertia_torque(robot, qdd) + drives.friction_torque(robot, qd))
+    u = ne_alpha(robot, q, qd, qdd, gravity=gravity, wrench=flat[3] if wrench is not None else None,
+                 wrench_frame=wrench_frame, motor_inertia=True, friction=True)
     return u.reshape(lead + (robot.n,))
 
 
@@ -62,7 +60,7 @@ def gravity(robot: Robot, q) -> np.ndarray:
     """
     lead, (q,) = states.broadcast(robot, q=q)
     zero = np.zeros_like(q)
-    return rnea(robot, q, zero, zero, gravity=True).reshape(lead + (robot.n,))
+    return ne_alpha(robot, q, zero, zero, gravity=True).reshape(lead + (robot.n,))
 
 
 def coriolis(robot: Robot, q, qd) -> np.ndarray:
@@ -72,7 +70,7 @@ def coriolis(robot: Robot, q, qd) -> np.ndarray:
     q, qd: joint positions and velocities, shape (..., n).
     """
     lead, (q, qd) = states.broadcast(robot, q=q, qd=qd)
-    return rnea(robot, q, qd, np.zeros_like(qd), gravity=False).reshape(lead + (robot.n,))
+    return ne_alpha(robot, q, qd, np.zeros_like(qd), gravity=False).reshape(lead + (robot.n,))
 
 
 def inertia(robot: Robot, q) -> np.ndarray:
@@ -86,9 +84,8 @@ def inertia(robot: Robot, q) -> np.ndarray:
     # one NE call for all n columns of every sample: sample b, column j is row b n + j
     q_cols = np.repeat(q, n, axis=0)
     e = np.tile(np.eye(n, dtype=q.dtype), (batch, 1))
-    cols = rnea(robot, q_cols, np.zeros_like(q_cols), e, gravity=False)
-    M = cols.reshape(batch, n, n).transpose(0, 2, 1) + np.diag(robot.reflected_motor_inertia)
-    return M.reshape(lead + (n, n))
+    cols = ne_alpha(robot, q_cols, np.zeros_like(q_cols), e, gravity=False, motor_inertia=True)
+    return cols.reshape(batch, n, n).transpose(0, 2, 1).reshape(lead + (n, n))
 
 
 def momentum(robot: Robot, q, qd) -> np.ndarray:
@@ -97,7 +94,7 @@ def momentum(robot: Robot, q, qd) -> np.ndarray:
     q, qd: joint positions and velocities, shape (..., n). Includes G^2 Jm qd.
     """
     lead, (q, qd) = states.broadcast(robot, q=q, qd=qd)
-    p = rnea(robot, q, np.zeros_like(q), qd, gravity=False) + drives.motor_inertia_torque(robot, qd)
+    p = ne_alpha(robot, q, np.zeros_like(q), qd, gravity=False, motor_inertia=True)
     return p.reshape(lead + (robot.n,))
 
 

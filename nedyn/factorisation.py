@@ -2,7 +2,7 @@
 
 ``ne_modified`` keeps two angular velocities per body, w (with qd) and w_r (with the
 reference velocity qdr), and replaces each velocity product of the plain NE by a
-product linear in qdr (nedyn/newton_euler.py):
+product linear in qdr (nedyn/ne_steps.py):
 
     revolute:   wd_i = R^T wd_p + qdd_i z + qd_i (R^T w_r,p) x z
     prismatic:  a_i gets qd_i (w_r,i x z) + qdr_i (w_i x z)     (plain NE: 2 qd_i w_i x z)
@@ -28,9 +28,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import drives, states
+from . import states
 from .dynamics import inertia
-from .newton_euler import rnea
+from .newton_euler import ne_alpha
 from .robot import Robot
 
 # Complex-step size: the derivative is Im f(x + i h dx) / h, exact to rounding for
@@ -47,7 +47,7 @@ def ne_modified(robot: Robot, q, qd, qdr, qdd, *, gravity: bool = True) -> np.nd
     gravity: True for NEhat_g, False for NEhat_0.
     """
     lead, (q, qd, qdr, qdd) = states.broadcast(robot, q=q, qd=qd, qdr=qdr, qdd=qdd)
-    u = rnea(robot, q, qd, qdd, gravity=gravity, qdr=qdr) + drives.motor_inertia_torque(robot, qdd)
+    u = ne_alpha(robot, q, qd, qdd, qdr=qdr, gravity=gravity, motor_inertia=True)
     return u.reshape(lead + (robot.n,))
 
 
@@ -65,11 +65,11 @@ def coriolis_matrix(robot: Robot, q, qd, *, method: str = "modified") -> np.ndar
     e = np.tile(np.eye(n), (batch, 1))
     zero = np.zeros_like(q_cols)
     if method == "modified":
-        cols = rnea(robot, q_cols, qd_cols, zero, gravity=False, qdr=e)
+        cols = ne_alpha(robot, q_cols, qd_cols, zero, qdr=e, gravity=False)
     elif method == "christoffel":
-        c_sum = rnea(robot, q_cols, qd_cols + e, zero, gravity=False)
-        c_e = rnea(robot, q_cols, e, zero, gravity=False)
-        c_qd = np.repeat(rnea(robot, q, qd, np.zeros_like(q), gravity=False), n, axis=0)
+        c_sum = ne_alpha(robot, q_cols, qd_cols + e, zero, gravity=False)
+        c_e = ne_alpha(robot, q_cols, e, zero, gravity=False)
+        c_qd = np.repeat(ne_alpha(robot, q, qd, np.zeros_like(q), gravity=False), n, axis=0)
         cols = 0.5 * (c_sum - c_qd - c_e)
     else:
         raise ValueError(f"method must be 'modified' or 'christoffel', got {method!r}")

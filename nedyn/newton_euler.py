@@ -1,203 +1,164 @@
-"""De Luca's recursive Newton-Euler routine for the rigid bodies of a kinematic tree.
+"""De Luca's NE routine NE_alpha over a batch of states: the one place that runs the
+body steps of ``nedyn.ne_steps``, with one of two drivers.
 
-This is the numeric NE of the lecture (seeds/001, seeds/003), written for a tree
-(parent index per body) in moving body frames, revolute and prismatic joints, and
-vectorised over a batch of states: every quantity below is a 3-vector whose
-components are arrays over the batch (see ``nedyn.vec3``).
+- the batch driver: numpy arrays over the batch, body by body (any dtype: complex
+  states give complex-step derivatives);
+- the compiled driver: numba compiles the same steps for scalars and loops over the
+  states (``pip install "nedyn[fast]"``; real float64 states). It performs the same
+  operations in the same order, so both give the same numbers, bit for bit.
 
-Forward pass, from the base to the leaves, for body i with parent p:
-
-    w_i   = R^T w_p + qd_i z                                 (revolute)
-    wd_i  = R^T wd_p + qdd_i z + qd_i (R^T w_p) x z          (revolute)
-    a_i   = R^T (a_p + wd_p x r + w_p x (w_p x r))
-            [+ 2 qd_i w_i x z + qdd_i z]                     (prismatic)
-    a_ci  = a_i + wd_i x c_i + w_i x (w_i x c_i)
-
-with R, r the rotation and origin of body i in the frame of body p, z the joint
-axis and c_i the centre of mass (body frame). Gravity enters as the base
-acceleration a_0 = -g, as on the lecture's slide.
-
-Backward pass, from the leaves to the base:
-
-    f_i  = m_i a_ci + sum over children k of R_ik f_k
-    mu_i = I_i wd_i + w_i x I_i w_i + c_i x m_i a_ci
-           + sum over children k of (R_ik mu_k + r_ik x R_ik f_k)
-    u_i  = mu_i . z (revolute)   or   f_i . z (prismatic)
-
-where mu_i is the moment about the body origin. This is the rigid-body part only:
-motor inertia and friction are added by ``nedyn.dynamics``.
+``ne_alpha`` chooses between them; every model term (``nedyn.dynamics``,
+``nedyn.factorisation``) calls it. Motor inertia and friction are added per joint by
+``nedyn.drives.joint_force`` in both drivers.
 """
 
 from __future__ import annotations
 
 import weakref
-from typing import NamedTuple
 
 import numpy as np
 
-from . import fast
-from . import vec3 as v3
-from .robot import PRISMATIC, Robot
+from . import drives, ne_steps, vec3 as v3
+from .drives import DriveConstants
+from .jit import AVAILABLE as COMPILED, compiled, jitable
+from .ne_steps import Constants, constants
+from .robot import Robot
+
+_NO_WRENCH = np.zeros((1, 6))
+_IDENTITY = np.eye(4)
 
 
-class _Body(NamedTuple):
-    """Constants of one body, as Python floats, precomputed once per Robot."""
+def ne_alpha(robot: Robot, q, qd, qdd, *, qdr=None, gravity: bool = True, wrench=None,
+             wrench_frame: str | None = None, motor_inertia: bool = False, friction: bool = False) -> np.ndarray:
+    """Joint forces of the NE routine over a flat batch of states.
 
-    parent: int
-    prismatic: bool
-    R_parent_joint: tuple   # 3x3
-    p_parent_joint: tuple   # 3
-    axis: tuple             # 3, joint frame = body frame
-    axis_in_parent: tuple   # R_parent_joint axis, for the prismatic translation
-    mass: float
-    com: tuple              # 3, body frame
-    inertia_com: tuple      # 3x3, body frame, about the centre of mass
-
-
-_BODIES: "weakref.WeakKeyDictionary[Robot, tuple]" = weakref.WeakKeyDictionary()
-
-
-def _bodies(robot: Robot) -> tuple:
-    """The per-body constants of a Robot, computed once (a Robot never changes)."""
-    bodies = _BODIES.get(robot)
-    if bodies is None:
-        bodies = _BODIES[robot] = _make_bodies(robot)
-    return bodies
-
-
-def _make_bodies(robot: Robot) -> tuple:
-    return tuple(
-        _Body(
-            parent=robot.parent[i],
-            prismatic=robot.joint_types[i] == PRISMATIC,
-            R_parent_joint=v3.const_matrix(robot.R_parent_joint[i]),
-            p_parent_joint=v3.const(robot.p_parent_joint[i]),
-            axis=v3.const(robot.axis[i]),
-            axis_in_parent=v3.const(robot.R_parent_joint[i] @ robot.axis[i]),
-            mass=float(robot.mass[i]),
-            com=v3.const(robot.com[i]),
-            inertia_com=v3.const_matrix(robot.inertia_com[i]),
-        )
-        for i in range(robot.n)
-    )
-
-
-def rnea(robot: Robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
-         gravity: bool = True, wrench: np.ndarray | None = None,
-         wrench_frame: str | None = None, qdr: np.ndarray | None = None) -> np.ndarray:
-    """Rigid-body joint forces of the NE routine, over a flat batch.
-
-    q, qd, qdd: joint positions, velocities, accelerations, shape (B, n),
-        rad or m (and per second, per second squared); real or complex.
-    gravity: include the robot's gravity (NE_g) or not (NE_0).
-    wrench: shape (B, 6) or None; (f, mu) exerted on the environment at the
-        origin of ``wrench_frame`` (default ``robot.ee_frame``), in that frame, N and N m.
-    qdr: shape (B, n) or None: the reference velocity of De Luca and Ferrajoli's
-        modified NE, NEhat(q, qd, qdr, qdd) = M qdd + S(q, qd) qdr (+ g). None is the
-        plain NE(q, qd, qdd), the same operations with qdr = qd (see the module notes).
+    q, qd, qdd: joint positions, velocities, accelerations, shape (B, n), rad or m (and
+        per second, per second squared); real or complex.
+    qdr: shape (B, n) or None: the reference velocity of De Luca and Ferrajoli's modified NE,
+        NEhat(q, qd, qdr, qdd) = M qdd + S(q, qd) qdr (+ g). None: the plain NE (qdr = qd).
+    gravity: NE_g (the robot's gravity) or NE_0.
+    wrench: shape (B, 6) or None: (f, mu), N and N m, exerted on the environment at the
+        origin of ``wrench_frame`` (default ``robot.ee_frame``), expressed in that frame.
+    motor_inertia, friction: add G^2 Jm qdd, and F(qd) = G^2 B qd + |G| Tc(qd).
     Returns u, shape (B, n), N m or N.
-
-    Real float64 states without a wrench take the compiled path (nedyn/fast.py) when
-    numba is installed; it gives the same numbers, operation for operation.
     """
-    if wrench is None and fast.usable(q, qd, qdd, qd if qdr is None else qdr):
-        return fast.ne(robot, q, qd, qdd, qdr, gravity, drives=False)
-    return rnea_numpy(robot, q, qd, qdd, gravity, wrench, wrench_frame, qdr)
-
-
-def rnea_numpy(robot: Robot, q, qd, qdd, gravity: bool = True, wrench=None, wrench_frame=None,
-               qdr=None) -> np.ndarray:
-    """The numpy path of ``rnea``: the reference, and the path for complex states and wrenches."""
-    bodies = _bodies(robot)
-    theta = q + robot.joint_offset
-    dtype = np.result_type(q, qd, qdd, float) if qdr is None else np.result_type(q, qd, qdd, qdr, float)
-    n = robot.n
-    plain = qdr is None   # then w_r is w: the same numbers, computed once
-
-    a_base = v3.const(-robot.gravity_base) if gravity else v3.ZERO
-    w, wr, wd, a = [None] * n, [None] * n, [None] * n, [None] * n
-    r_, cs = [None] * n, [None] * n
-
-    # forward pass: velocities and accelerations, base to leaves
-    for i, b in enumerate(bodies):
-        if b.parent < 0:
-            w_p, wr_p, wd_p, a_p = v3.ZERO, v3.ZERO, v3.ZERO, a_base
-        else:
-            w_p, wr_p, wd_p, a_p = w[b.parent], wr[b.parent], wd[b.parent], a[b.parent]
-        th, qd_i, qdd_i = theta[:, i], qd[:, i], qdd[:, i]
-        if b.prismatic:
-            r = v3.add(b.p_parent_joint, v3.scale(th, b.axis_in_parent))
-            c = s = None
-        else:
-            r = b.p_parent_joint
-            c, s = np.cos(th), np.sin(th)
-        a_o = v3.add(a_p, v3.add(v3.cross(wd_p, r), v3.cross(w_p, v3.cross(wr_p, r))))
-        w_in = _into_body(b, c, s, w_p)
-        wr_in = w_in if plain else _into_body(b, c, s, wr_p)
-        wd_in = _into_body(b, c, s, wd_p)
-        a_in = _into_body(b, c, s, a_o)
-        if b.prismatic:
-            w[i], wr[i], wd[i] = w_in, wr_in, wd_in
-            if plain:
-                mixed = v3.scale(2.0 * qd_i, v3.cross(w_in, b.axis))
-            else:
-                mixed = v3.add(v3.scale(qd_i, v3.cross(wr_in, b.axis)), v3.scale(qdr[:, i], v3.cross(w_in, b.axis)))
-            a[i] = v3.add(a_in, v3.add(mixed, v3.scale(qdd_i, b.axis)))
-        else:
-            w[i] = v3.add(w_in, v3.scale(qd_i, b.axis))
-            wr[i] = w[i] if plain else v3.add(wr_in, v3.scale(qdr[:, i], b.axis))
-            wd[i] = v3.add(v3.add(wd_in, v3.scale(qdd_i, b.axis)),
-                           v3.scale(qd_i, v3.cross(wr_in, b.axis)))
-            a[i] = a_in
-        r_[i], cs[i] = r, (c, s)
-
-    # backward pass: forces and moments, leaves to base
-    f_child = [v3.ZERO] * n
-    mu_child = [v3.ZERO] * n
+    c = constants(robot)
+    drive = _drive(robot, motor_inertia, friction)
+    body, T_body_frame = -1, _IDENTITY
     if wrench is not None:
-        body, T = robot.frames[wrench_frame or robot.ee_frame]
-        if body >= 0:  # a wrench on a frame fixed to the base moves no joint
-            f_child[body], mu_child[body] = _wrench_in_body(T, wrench)
-    u = np.empty(q.shape, dtype=dtype)
+        body, T_body_frame = robot.frames[wrench_frame or robot.ee_frame]
+    if body < 0:        # no wrench, or one on a frame fixed to the base: it moves no joint
+        body, wrench = -1, _NO_WRENCH
+    plain = qdr is None
+    if (COMPILED and q.dtype == qd.dtype == qdd.dtype == wrench.dtype == np.float64
+            and (plain or qdr.dtype == np.float64)):
+        out = np.empty(q.shape)
+        contiguous = np.ascontiguousarray
+        _over_states(c.parent, c.prismatic, c.matrices, c.vectors, c.mass, c.joint_offset,
+                     c.base_acceleration if gravity else _ZERO3, drive, contiguous(q), contiguous(qd),
+                     contiguous(qdd), contiguous(qd if plain else qdr), plain, body, contiguous(T_body_frame),
+                     contiguous(wrench), out)
+        return out
+    return _over_batch(c, drive, q, qd, qdd, qdr, gravity, body, T_body_frame, wrench)
+
+
+_ZERO3 = np.zeros(3)
+_DRIVES: "weakref.WeakKeyDictionary[Robot, dict]" = weakref.WeakKeyDictionary()
+
+
+def _drive(robot: Robot, motor_inertia: bool, friction: bool) -> np.ndarray:
+    """The robot's DriveConstants as one (4, n) array, those switched off zero (cached)."""
+    per_robot = _DRIVES.setdefault(robot, {})
+    found = per_robot.get((motor_inertia, friction))
+    if found is None:
+        found = per_robot[motor_inertia, friction] = np.ascontiguousarray(
+            np.array(DriveConstants.of(robot, motor_inertia, friction)))
+    return found
+
+
+def _over_batch(c: Constants, drive, q, qd, qdd, qdr, gravity: bool, wrench_body: int, T_body_frame, wrench):
+    """The batch driver: each body step once, on arrays over the batch (any dtype)."""
+    plain = qdr is None
+    qdr = qd if plain else qdr
+    theta = q + c.joint_offset
+    n = len(c.bodies)
+    a_base = v3.const(c.base_acceleration) if gravity else v3.ZERO
+    w, wr, wd, a, r, cs = [None] * n, [None] * n, [None] * n, [None] * n, [None] * n, [None] * n
+    # forward pass: velocities and accelerations, base to leaves
+    for i, b in enumerate(c.bodies):
+        p = b.parent
+        parent = (v3.ZERO, v3.ZERO, v3.ZERO, a_base) if p < 0 else (w[p], wr[p], wd[p], a[p])
+        w[i], wr[i], wd[i], a[i], r[i], *cs[i] = ne_steps.forward_step(
+            b.prismatic, b.R_parent_joint, b.p_parent_joint, b.axis, b.axis_in_parent,
+            theta[:, i], qd[:, i], qdd[:, i], qdr[:, i], plain, *parent)
+    # backward pass: forces and moments, leaves to base
+    f_children, mu_children = [v3.ZERO] * n, [v3.ZERO] * n
+    if wrench_body >= 0:
+        f_children[wrench_body], mu_children[wrench_body] = ne_steps.wrench_in_body(
+            v3.const_matrix(T_body_frame[:3, :3]), v3.const(T_body_frame[:3, 3]),
+            (wrench[:, 0], wrench[:, 1], wrench[:, 2]), (wrench[:, 3], wrench[:, 4], wrench[:, 5]))
+    u = np.empty(q.shape, dtype=np.result_type(q, qd, qdd, qdr, wrench, float))
     for i in range(n - 1, -1, -1):
-        b = bodies[i]
-        a_c = v3.add(a[i], v3.add(v3.cross(wd[i], b.com), v3.cross(w[i], v3.cross(wr[i], b.com))))
-        m_a_c = v3.scale(b.mass, a_c)
-        f = v3.add(m_a_c, f_child[i])
-        mu = v3.add(v3.add(v3.matvec(b.inertia_com, wd[i]), _gyroscopic(b.inertia_com, w[i], wr[i], plain)),
-                    v3.add(v3.cross(b.com, m_a_c), mu_child[i]))
-        u[:, i] = v3.dot(b.axis, f if b.prismatic else mu)
+        b = c.bodies[i]
+        u[:, i], f, mu = ne_steps.body_force(b.prismatic, b.axis, b.mass, b.com, b.inertia_com, plain,
+                                             w[i], wr[i], wd[i], a[i], f_children[i], mu_children[i])
         if b.parent >= 0:
-            c, s = cs[i]
-            f_p = _out_of_body(b, c, s, f)
-            mu_p = v3.add(_out_of_body(b, c, s, mu), v3.cross(r_[i], f_p))
-            f_child[b.parent] = v3.add(f_child[b.parent], f_p)
-            mu_child[b.parent] = v3.add(mu_child[b.parent], mu_p)
-    return u
+            f_p, mu_p = ne_steps.to_parent(b.prismatic, b.R_parent_joint, b.axis, *cs[i], r[i], f, mu)
+            f_children[b.parent] = v3.add(f_children[b.parent], f_p)
+            mu_children[b.parent] = v3.add(mu_children[b.parent], mu_p)
+    return drives.joint_force(u, qd, qdd, *drive)
 
 
-def _gyroscopic(I, w, wr, plain: bool):
-    """w x I w, or De Luca and Ferrajoli's w_r x I w (the same numbers when w_r = w)."""
-    return v3.cross(w if plain else wr, v3.matvec(I, w))
+@jitable
+def _load(a, i):
+    """Row i of an (n, 3) array as a 3-vector."""
+    return (a[i, 0], a[i, 1], a[i, 2])
 
 
-def _into_body(b: _Body, c, s, v):
-    """A parent-frame vector expressed in the body frame."""
-    v = v3.matTvec(b.R_parent_joint, v)
-    return v if b.prismatic else v3.rotate_T(b.axis, c, s, v)
-
-
-def _out_of_body(b: _Body, c, s, v):
-    """A body-frame vector expressed in the parent frame."""
-    if not b.prismatic:
-        v = v3.rotate(b.axis, c, s, v)
-    return v3.matvec(b.R_parent_joint, v)
-
-
-def _wrench_in_body(T_body_frame: np.ndarray, wrench: np.ndarray):
-    """A wrench (f, mu) given in a frame fixed to a body, at that frame's origin, as
-    (f, mu about the body origin) in the body frame."""
-    R, p = v3.const_matrix(T_body_frame[:3, :3]), v3.const(T_body_frame[:3, 3])
-    f = v3.matvec(R, (wrench[:, 0], wrench[:, 1], wrench[:, 2]))
-    mu = v3.add(v3.matvec(R, (wrench[:, 3], wrench[:, 4], wrench[:, 5])), v3.cross(p, f))
-    return f, mu
+if COMPILED:
+    @compiled(v3, drives, ne_steps)
+    def _over_states(parent, prismatic, matrices, vectors, mass, joint_offset, a_base, drive,
+                     Q, QD, QDD, QDR, plain, wrench_body, T_body_frame, W, out):
+        """The compiled driver: the same body steps, on scalars, one state after the other."""
+        B, n = Q.shape
+        w, wr, wd, a, r = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+        cs = np.empty((n, 2))
+        f_children, mu_children = np.empty((n, 3)), np.empty((n, 3))
+        zero = (0.0, 0.0, 0.0)
+        base = (a_base[0], a_base[1], a_base[2])
+        for k in range(B):
+            # forward pass: velocities and accelerations, base to leaves
+            for i in range(n):
+                p = parent[i]
+                if p < 0:
+                    w_p, wr_p, wd_p, a_p = zero, zero, zero, base
+                else:
+                    w_p, wr_p, wd_p, a_p = _load(w, p), _load(wr, p), _load(wd, p), _load(a, p)
+                R, V = matrices[i], vectors[i]
+                w_i, wr_i, wd_i, a_i, r_i, c, s = ne_steps.forward_step(
+                    prismatic[i], R[0], _load(V, 0), _load(V, 1), _load(V, 2), Q[k, i] + joint_offset[i], QD[k, i], QDD[k, i],
+                    QDR[k, i], plain, w_p, wr_p, wd_p, a_p)
+                for j in range(3):
+                    w[i, j], wr[i, j], wd[i, j], a[i, j], r[i, j] = w_i[j], wr_i[j], wd_i[j], a_i[j], r_i[j]
+                cs[i, 0], cs[i, 1] = c, s
+            # backward pass: forces and moments, leaves to base
+            f_children[:, :] = 0.0
+            mu_children[:, :] = 0.0
+            if wrench_body >= 0:
+                f_w, mu_w = ne_steps.wrench_in_body(T_body_frame, (T_body_frame[0, 3], T_body_frame[1, 3], T_body_frame[2, 3]),
+                                                    (W[k, 0], W[k, 1], W[k, 2]), (W[k, 3], W[k, 4], W[k, 5]))
+                for j in range(3):
+                    f_children[wrench_body, j], mu_children[wrench_body, j] = f_w[j], mu_w[j]
+            for i in range(n - 1, -1, -1):
+                R, V = matrices[i], vectors[i]
+                u, f, mu = ne_steps.body_force(prismatic[i], _load(V, 1), mass[i], _load(V, 3), R[1], plain, _load(w, i),
+                                               _load(wr, i), _load(wd, i), _load(a, i), _load(f_children, i),
+                                               _load(mu_children, i))
+                out[k, i] = drives.joint_force(u, QD[k, i], QDD[k, i], drive[0, i], drive[1, i], drive[2, i],
+                                               drive[3, i])
+                p = parent[i]
+                if p >= 0:
+                    f_p, mu_p = ne_steps.to_parent(prismatic[i], R[0], _load(V, 1), cs[i, 0], cs[i, 1], _load(r, i), f, mu)
+                    for j in range(3):
+                        f_children[p, j] += f_p[j]
+                        mu_children[p, j] += mu_p[j]

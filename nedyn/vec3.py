@@ -6,9 +6,15 @@ tuple of three row tuples. Every operation is elementwise over the batch, so a
 sample's result does not depend on the other samples in the batch (no BLAS
 reduction reorders its sums), and works for real and complex dtypes alike
 (complex inputs are needed for complex-step derivatives).
+
+The same functions are compiled by numba for scalars (``nedyn.jit.jitable``), where a
+constant matrix may also be a 3x3 array: ``m[0][0]`` reads both. This is the vocabulary
+of the NE body steps (``nedyn.newton_euler``), shared by its two drivers.
 """
 
 from __future__ import annotations
+
+from .jit import jitable
 
 ZERO = (0.0, 0.0, 0.0)
 
@@ -23,19 +29,23 @@ def const_matrix(m) -> tuple:
     return tuple(const(row) for row in m)
 
 
+@jitable
 def add(a, b):
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
+@jitable
 def scale(s, a):
     """s a, with s a scalar or a batch array."""
     return (s * a[0], s * a[1], s * a[2])
 
 
+@jitable
 def dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
+@jitable
 def cross(a, b):
     return (
         a[1] * b[2] - a[2] * b[1],
@@ -44,6 +54,7 @@ def cross(a, b):
     )
 
 
+@jitable
 def matvec(m, v):
     """m v for a constant 3x3 matrix m."""
     return (
@@ -53,6 +64,7 @@ def matvec(m, v):
     )
 
 
+@jitable
 def matTvec(m, v):
     """m^T v for a constant 3x3 matrix m."""
     return (
@@ -62,6 +74,7 @@ def matTvec(m, v):
     )
 
 
+@jitable
 def rotate(u, c, s, v):
     """Rot(u, theta) v by Rodrigues' formula, c = cos(theta), s = sin(theta).
 
@@ -74,6 +87,7 @@ def rotate(u, c, s, v):
             c * v[2] + s * uxv[2] + k * u[2])
 
 
+@jitable
 def rotate_T(u, c, s, v):
     """Rot(u, theta)^T v = Rot(u, -theta) v."""
     return rotate(u, c, -s, v)
