@@ -20,7 +20,7 @@ from typing import Mapping
 
 import numpy as np
 
-from .inertia import rotate_inertia, triangle_inequality_problem
+from .inertia_tensor import rotate_inertia, triangle_inequality_problem
 from .robot import DEFAULT_GRAVITY, Robot
 
 STANDARD = "standard"

@@ -15,7 +15,7 @@ import numpy as np
 
 from .dh import CONVENTIONS, DHJoint, DHTable
 from .errors import ModelError
-from .inertia import inertia_problem
+from .inertia_tensor import inertia_problem
 from .robot import JOINT_TYPES, REVOLUTE, ROTATION_TOL, check_rigid_transform
 
 TOP_REQUIRED = ("name", "convention", "joints")

@@ -85,7 +85,8 @@ def inertia(robot: Robot, q) -> np.ndarray:
     q_cols = np.repeat(q, n, axis=0)
     e = np.tile(np.eye(n, dtype=q.dtype), (batch, 1))
     cols = ne_alpha(robot, q_cols, np.zeros_like(q_cols), e, gravity=False, motor_inertia=True)
-    return cols.reshape(batch, n, n).transpose(0, 2, 1).reshape(lead + (n, n))
+    M = np.ascontiguousarray(cols.reshape(batch, n, n).transpose(0, 2, 1))   # row-major, as users expect
+    return M.reshape(lead + (n, n))
 
 
 def momentum(robot: Robot, q, qd) -> np.ndarray:

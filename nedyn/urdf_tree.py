@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import ModelError
-from .inertia import combine, inertia_problem, rotate_inertia, triangle_inequality_problem
+from .inertia_tensor import combine, inertia_problem, rotate_inertia, triangle_inequality_problem
 from .robot import CONTINUOUS, PRISMATIC, REVOLUTE, Robot
 from .urdf import URDFDescription
 

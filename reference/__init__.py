@@ -6,31 +6,14 @@
     ...     u = pin_ur5.inverse_dynamics(q, qd, qdd)      # in nedyn's joint order
     ...     expected = nedyn.ne(pin_ur5.compared_robot, q, qd, qdd)
 
-Engines: pinocchio, mujoco, pybullet (modes native and canonical), rtb (DH models),
-published (stored figures). Each adapter imports its engine only when used; nedyn
-itself imports none of them. Anything an engine cannot do raises ``Unsupported``.
+Engines (``reference.names()``; the table is reference/registry.py): pinocchio, mujoco,
+pybullet (modes native and canonical), rtb (DH models), published (stored figures).
+Each adapter imports its engine only when used; nedyn itself imports none of them.
+Anything an engine cannot do raises ``Unsupported``.
 """
 
-from .base import QUANTITIES, Engine, Instance, Unsupported
+from .base import Ablation, Engine, Instance, Unsupported
+from .registry import engine, engine_class, names, register, unregister
 
-_ADAPTERS = {
-    "pinocchio": ("reference.pinocchio_adapter", "PinocchioEngine"),
-    "mujoco": ("reference.mujoco_adapter", "MujocoEngine"),
-    "pybullet": ("reference.pybullet_adapter", "PybulletEngine"),
-    "rtb": ("reference.rtb_adapter", "RtbEngine"),
-    "published": ("reference.published", "PublishedEngine"),
-}
-NAMES = tuple(_ADAPTERS)
-
-
-def engine(name: str) -> Engine:
-    """The engine called name (one of NAMES)."""
-    import importlib
-
-    if name not in _ADAPTERS:
-        raise ValueError(f"unknown engine {name!r} (engines: {', '.join(NAMES)})")
-    module, cls = _ADAPTERS[name]
-    return getattr(importlib.import_module(module), cls)()
-
-
-__all__ = ["NAMES", "QUANTITIES", "Engine", "Instance", "Unsupported", "engine"]
+__all__ = ["Ablation", "Engine", "Instance", "Unsupported", "engine", "engine_class", "names", "register",
+           "unregister"]

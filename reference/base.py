@@ -1,48 +1,86 @@
 """The common interface of the reference engines.
 
-An Engine has a name, a version, the loading modes it offers, the quantities it
-supports, an error budget with its reason, and ``load(robot, mode)`` which returns
-an Instance. An Instance answers for arrays shaped (..., n) in nedyn's joint order
-and coordinates, and says which variant of the nedyn robot its answers are to be
-compared with (``compared_robot``): engines that model no friction are compared with
-``robot.without_friction()``, those that model no motor inertia either with
-``robot.rigid_body()``.
+An Engine declares, as class attributes, everything the harness needs to know of it:
+its name, the package whose version it reports, the modules to import before the
+harness forks, its loading modes and what each of them independently witnesses, the
+quantities it answers (names of ``nedyn.quantities``), an error budget with its reason,
+the nedyn variant its answers are compared with, and the ablations that can explain a
+disagreement. ``load(robot, mode)`` returns an Instance.
 
-Subclasses implement one state at a time (``_inverse_dynamics(q, qd, qdd)`` ...,
-arrays of shape (n,)); the base class checks and broadcasts the inputs with nedyn's
-own rules and loops over the samples.
+An Instance answers for arrays shaped (..., n) in nedyn's joint order and coordinates,
+one method per quantity, named as the quantity, and says which variant of the nedyn
+robot its answers are to be compared with (``compared_robot``): engines that model no
+friction are compared with ``robot.without_friction()``, those that model no motor
+inertia either with ``robot.rigid_body()``.
+
+Subclasses implement one state at a time (``_inverse_dynamics(q, qd, qdd)``, ``_bias(q,
+qd)`` for c + g, ..., arrays of shape (n,)); the base class checks and broadcasts the
+inputs with nedyn's own rules and loops over the samples. ``coriolis`` is the engine's
+bias less its gravity, ``momentum`` its M qd, unless an adapter says otherwise.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from typing import NamedTuple
 
 import numpy as np
 
-from nedyn import states
+from nedyn import states as state_arrays
+from nedyn.quantities import QUANTITIES
 
-QUANTITIES = ("inverse_dynamics", "gravity", "bias", "mass_matrix", "momentum",
-              "forward_dynamics", "coriolis_matrix")
+#: what a loading mode can witness independently of nedyn: its reading of the file
+#: ("parsing": the engine read the file itself) and its algorithms ("dynamics")
+PARSING, DYNAMICS = "parsing", "dynamics"
+
 
 class Unsupported(Exception):
     """The engine cannot answer this question; the message says why, for a user."""
+
+
+class Ablation(NamedTuple):
+    """A suspected cause of a disagreement, tested by rebuilding the engine with one
+    convention changed: if the disagreement vanishes, this is its cause."""
+
+    cause: str               # the sentence the record carries
+    options: dict            # keyword arguments of the engine class
+    mode: str | None         # the mode to rebuild in (None: the same mode)
+    variant: str | None      # compare with this nedyn variant instead (``Instance.compared_robot``)
+    explains: str            # "engine" (a convention of the engine) or "reading" (the readings differ)
 
 
 class Engine:
     """A reference engine: subclasses set the class attributes and ``_open``."""
 
     name = ""
+    #: the distribution whose version is reported, or None (stored figures)
+    package: str | None = None
+    #: modules imported before the harness forks its engine processes
+    preload: tuple = ()
     modes = ("native", "canonical")
+    #: mode -> what it independently witnesses (PARSING, DYNAMICS): a canonical build is
+    #: made from nedyn's Robot, so it shares nedyn's reading of the file
+    witnesses = {"native": frozenset({PARSING, DYNAMICS}), "canonical": frozenset({DYNAMICS})}
     quantities = frozenset()
     budget = 1e-12
     budget_reason = ""
     #: which nedyn variant the engine's answers correspond to: "robot",
     #: "without_friction", "viscous_only" (Coulomb friction removed) or "rigid_body"
     compared_with = "without_friction"
+    #: a disagreement with this engine fails nedyn whatever else agrees (published figures)
+    decisive = False
+    #: the engine answers at states of its own (``Instance.states_for``), not the sampled ones
+    own_states = False
 
     @property
     def version(self) -> str:
-        raise NotImplementedError
+        """The installed version of the engine's package."""
+        import importlib.metadata
+        return importlib.metadata.version(self.package)
+
+    def ablations(self, mode: str) -> list:
+        """This engine's own suspected causes (Ablation) for a disagreement in mode."""
+        return []
 
     def load(self, robot, mode: str = "native") -> "Instance":
         """Load a nedyn Robot into the engine. Raises Unsupported with the reason
@@ -55,17 +93,25 @@ class Engine:
         raise NotImplementedError
 
 
+_VARIANTS = {
+    "robot": lambda robot: robot,
+    "without_friction": lambda robot: robot.without_friction(),
+    "viscous_only": lambda robot: dataclasses.replace(robot, coulomb=np.zeros((robot.n, 2))),
+    "rigid_body": lambda robot: robot.rigid_body(),
+}
+
+
+def variant(robot, name: str):
+    """The nedyn variant of robot called name (see ``Engine.compared_with``)."""
+    return _VARIANTS[name](robot)
+
+
 class Instance:
     """A robot loaded into an engine. Use as a context manager, or call close()."""
 
     def __init__(self, engine: Engine, robot, mode: str):
         self.engine, self.robot, self.mode = engine, robot, mode
-        self.compared_robot = {
-            "robot": lambda: robot,
-            "without_friction": robot.without_friction,
-            "viscous_only": lambda: dataclasses.replace(robot, coulomb=np.zeros((robot.n, 2))),
-            "rigid_body": robot.rigid_body,
-        }[engine.compared_with]()
+        self.compared_robot = variant(robot, engine.compared_with)
 
     # -- lifetime ------------------------------------------------------------
 
@@ -80,6 +126,16 @@ class Instance:
 
     # -- the questions -------------------------------------------------------
 
+    def answer(self, quantity: str, states):
+        """The engine's value of a quantity at the states (anything with the arrays the
+        quantity takes as attributes: q, qd, qdd, u, each (k, n))."""
+        return getattr(self, quantity)(*(getattr(states, k) for k in QUANTITIES[quantity].inputs))
+
+    def states_for(self, quantity: str, sampled):
+        """The states to ask the quantity at: the sampled ones (engines with ``own_states``
+        return theirs, or raise Unsupported when they have none)."""
+        return sampled
+
     def inverse_dynamics(self, q, qd, qdd):
         """u = M qdd + c + g (+ whatever the engine models), shape (..., n)."""
         return self._batched("inverse_dynamics", q=q, qd=qd, qdd=qdd)
@@ -89,8 +145,12 @@ class Instance:
         return self._batched("gravity", q=q)
 
     def bias(self, q, qd):
-        """c(q, qd) + g(q), shape (..., n)."""
-        return self._batched("bias", q=q, qd=qd)
+        """c(q, qd) + g(q), shape (..., n): what engines compute (nonLinearEffects, qfrc_bias)."""
+        return self._batched("coriolis", q=q, qd=qd, method="_bias")
+
+    def coriolis(self, q, qd):
+        """c(q, qd): the engine's bias less its gravity, shape (..., n)."""
+        return self.bias(q, qd) - self.gravity(q)
 
     def mass_matrix(self, q):
         """M(q), shape (..., n, n)."""
@@ -105,18 +165,22 @@ class Instance:
         return self._batched("forward_dynamics", q=q, qd=qd, u=u)
 
     def coriolis_matrix(self, q, qd):
-        """A Coriolis matrix C(q, qd) with C qd = c, shape (..., n, n)."""
+        """The Christoffel Coriolis matrix C(q, qd), C qd = c, shape (..., n, n)."""
         return self._batched("coriolis_matrix", q=q, qd=qd)
 
-    def _batched(self, quantity: str, **arrays):
+    def _batched(self, quantity: str, method: str | None = None, **arrays):
+        """Check the quantity is answered, broadcast the arrays and ask state by state."""
         if quantity not in self.engine.quantities:
             raise Unsupported(self.unsupported_reason(quantity))
-        lead, flat = states.broadcast(self.robot, **arrays)
-        one = getattr(self, f"_{quantity}")
+        lead, flat = state_arrays.broadcast(self.robot, **arrays)
+        one = getattr(self, method or f"_{quantity}")
         out = np.array([one(*sample) for sample in zip(*flat)], dtype=float)
         return out.reshape(lead + out.shape[1:])
 
     def unsupported_reason(self, quantity: str) -> str:
+        """Why the engine does not answer quantity (adapters say more where they can)."""
+        if quantity == "coriolis_matrix":
+            return f"{self.engine.name} has no Christoffel Coriolis matrix"
         return f"{self.engine.name} has no {quantity.replace('_', ' ')}"
 
     # defaults derived from other answers of the same engine

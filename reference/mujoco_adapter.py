@@ -43,7 +43,7 @@ import re
 
 import numpy as np
 
-from .base import Engine, Instance, Unsupported
+from .base import Ablation, Engine, Instance, Unsupported
 from .urdf_text import body_names, robot_urdf_path, stripped, to_text
 
 _REASONS = [
@@ -64,7 +64,9 @@ def explain(error: Exception, source: str) -> Unsupported:
 
 class MujocoEngine(Engine):
     name = "mujoco"
-    quantities = frozenset({"inverse_dynamics", "gravity", "bias", "mass_matrix", "momentum",
+    package = "mujoco"
+    preload = ("mujoco",)
+    quantities = frozenset({"inverse_dynamics", "gravity", "coriolis", "mass_matrix", "momentum",
                             "forward_dynamics"})
     budget = 1e-12
     budget_reason = "double precision and the same recursive algorithms (RNE, CRB)"
@@ -75,10 +77,9 @@ class MujocoEngine(Engine):
         if damping:
             self.compared_with = "viscous_only"
 
-    @property
-    def version(self) -> str:
-        import mujoco
-        return mujoco.__version__
+    def ablations(self, mode):
+        return [Ablation("the robot's inertias are not representable by MuJoCo's compiler",
+                         {"raw_inertia": True}, "canonical", None, "engine")]
 
     def _open(self, robot, mode):
         import mujoco
@@ -212,8 +213,3 @@ class MujocoInstance(Instance):
         for _ in range(steps):
             self.mj.mj_step(self.model, self.data)
         return self.data.qpos[self._qpos] - self._offset, self.data.qvel[self._dof].copy()
-
-    def unsupported_reason(self, quantity):
-        if quantity == "coriolis_matrix":
-            return "MuJoCo exposes no Coriolis matrix (only the bias c + g)"
-        return super().unsupported_reason(quantity)

@@ -32,16 +32,13 @@ from .urdf_text import robot_urdf_path
 
 class PinocchioEngine(Engine):
     name = "pinocchio"
-    quantities = frozenset({"inverse_dynamics", "gravity", "bias", "mass_matrix", "momentum",
+    package = "pin"
+    preload = ("pinocchio",)
+    quantities = frozenset({"inverse_dynamics", "gravity", "coriolis", "mass_matrix", "momentum",
                             "forward_dynamics", "coriolis_matrix"})
     budget = 1e-12
     budget_reason = "double precision and the same recursive algorithms (RNEA, CRBA, ABA)"
     compared_with = "without_friction"
-
-    @property
-    def version(self) -> str:
-        import pinocchio
-        return pinocchio.__version__
 
     def _open(self, robot, mode):
         import pinocchio as pin

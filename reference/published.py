@@ -16,7 +16,7 @@ from importlib import resources
 
 import numpy as np
 
-from .base import Engine, Instance, Unsupported
+from .base import DYNAMICS, PARSING, Engine, Instance, Unsupported
 
 # A figure matches a state or a robot setting to this: the states are typed with 16
 # digits (pi/4 as 0.7853981633974483).
@@ -35,6 +35,9 @@ def figures(model: str) -> list:
 class PublishedEngine(Engine):
     name = "published"
     modes = ("native",)
+    witnesses = {"native": frozenset({PARSING, DYNAMICS})}     # figures printed by others
+    decisive = True          # a figure nedyn misses is nedyn's failure, whatever else agrees
+    own_states = True        # answers only at the printed states
     quantities = frozenset({"inverse_dynamics", "gravity"})
     budget = 5e-7
     budget_reason = ("figures are printed with 7 significant digits: half a unit in the 7th digit, "
@@ -67,6 +70,17 @@ class PublishedInstance(Instance):
         keys = ("q", "qd", "qdd") if quantity == "inverse_dynamics" else ("q",)
         return [{k: np.array(f[k], dtype=float) for k in keys}
                 for f in self.figures if f["quantity"] == quantity]
+
+    def states_for(self, quantity: str, sampled):
+        """The printed states of quantity (velocities and accelerations zero where the
+        figure has none); Unsupported when none is stored."""
+        found = self.states(quantity) if quantity in self.engine.quantities else []
+        if not found:
+            raise Unsupported(f"no published figure of {quantity.replace('_', ' ')} for {self.robot.name!r}")
+        n, zeros = self.robot.n, np.zeros(self.robot.n)
+        return type(sampled)(tuple(f"published figure #{k}" for k in range(len(found))),
+                             np.array([f["q"] for f in found]), np.array([f.get("qd", zeros) for f in found]),
+                             np.array([f.get("qdd", zeros) for f in found]), np.zeros((len(found), n)))
 
     def _lookup(self, quantity: str, **state):
         for f in self.figures:

@@ -43,9 +43,9 @@ import tempfile
 import numpy as np
 from lxml import etree
 
-from nedyn.inertia import triangle_inequality_problem
+from nedyn.inertia_tensor import triangle_inequality_problem
 
-from .base import Engine, Instance, Unsupported
+from .base import Ablation, Engine, Instance, Unsupported
 from .urdf_text import from_robot, robot_urdf_path, stripped, to_text
 
 _ZERO_INERTIAL = ('<inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/>'
@@ -106,7 +106,8 @@ def _key(r: int, c: int) -> str:
 
 class PybulletEngine(Engine):
     name = "pybullet"
-    quantities = frozenset({"inverse_dynamics", "gravity", "bias", "mass_matrix", "momentum"})
+    package = "pybullet"
+    quantities = frozenset({"inverse_dynamics", "gravity", "coriolis", "mass_matrix", "momentum"})
     budget = 1e-9
     budget_reason = "PyBullet diagonalises inertia tensors numerically (about 1e-10 seen)"
     compared_with = "rigid_body"
@@ -114,10 +115,9 @@ class PybulletEngine(Engine):
     def __init__(self, prediagonalise: bool = False):
         self.prediagonalise = prediagonalise
 
-    @property
-    def version(self) -> str:
-        import importlib.metadata
-        return importlib.metadata.version("pybullet")
+    def ablations(self, mode):
+        return [Ablation("PyBullet diagonalises inertia tensors numerically (agrees with them given in "
+                         "principal axes)", {"prediagonalise": True}, mode, None, "engine")]
 
     def _open(self, robot, mode):
         if mode == "native":
@@ -217,7 +217,7 @@ class PybulletInstance(Instance):
         return M[np.ix_(self._index, self._index)]
 
     def unsupported_reason(self, quantity):
-        return {"forward_dynamics": "PyBullet has no forward-dynamics call for a given state "
-                                    "(stepSimulation integrates; it does not return qdd)",
-                "coriolis_matrix": "PyBullet exposes no Coriolis matrix"}.get(
-            quantity, super().unsupported_reason(quantity))
+        if quantity == "forward_dynamics":
+            return ("PyBullet has no forward-dynamics call for a given state "
+                    "(stepSimulation integrates; it does not return qdd)")
+        return super().unsupported_reason(quantity)

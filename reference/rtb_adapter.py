@@ -28,7 +28,7 @@ import numpy as np
 
 from nedyn.dh import DHTable
 
-from .base import Engine, Instance, Unsupported
+from .base import DYNAMICS, PARSING, Engine, Instance, Unsupported
 
 
 def _rows(robot) -> tuple:
@@ -59,17 +59,15 @@ def _link(rtb, convention: str, row: dict):
 
 class RtbEngine(Engine):
     name = "rtb"
+    package = "roboticstoolbox-python"
+    preload = ("roboticstoolbox", "spatialmath")
     modes = ("native",)
-    quantities = frozenset({"inverse_dynamics", "gravity", "bias", "mass_matrix", "momentum",
+    witnesses = {"native": frozenset({PARSING, DYNAMICS})}     # it reads the DH file itself
+    quantities = frozenset({"inverse_dynamics", "gravity", "coriolis", "mass_matrix", "momentum",
                             "forward_dynamics", "coriolis_matrix"})
     budget = 1e-12
     budget_reason = "double precision and the same recursion (Corke's rne) on the same numbers"
     compared_with = "robot"
-
-    @property
-    def version(self) -> str:
-        import importlib.metadata
-        return importlib.metadata.version("roboticstoolbox-python")
 
     def _open(self, robot, mode):
         convention, rows = _rows(robot)          # Unsupported for URDF robots, before the import

@@ -1,11 +1,18 @@
-"""Hypothesis profiles: a deterministic one for CI (the default) and a thorough one.
+"""The test suite: tests/library (nedyn), tests/engines (reference/ adapters), tests/harness
+(reference/check, nedyn check), tests/support (what they share, importable by module name).
+
+Hypothesis profiles: a deterministic one for CI (the default) and a thorough one.
 
 Select with NEDYN_HYPOTHESIS_PROFILE=thorough (or ci, dev, fuzz).
 """
 
 import os
+import sys
 
 from hypothesis import HealthCheck, settings
+
+# shared test support (strategies, tolerances, robot texts, reference helpers): tests/support
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "support"))
 
 settings.register_profile(
     "ci", max_examples=40, derandomize=True, deadline=None, print_blob=True,

@@ -12,16 +12,25 @@ import tempfile
 import numpy as np
 
 import nedyn
+from nedyn.catalogue import ERD
+
+from .. import registry
+from .compare import Record
 
 # how bad a status is, for baselines: a status that moves right is a regression
 SEVERITY = {"agree": 0, "unsupported": 1, "engine-outlier": 2, "nedyn-fails": 3}
-ENGINE_PACKAGES = {"pinocchio": "pin", "mujoco": "mujoco", "pybullet": "pybullet",
-                   "rtb": "roboticstoolbox-python", "example-robot-data": "example-robot-data"}
+#: the version of the JSON layout: 2 added this field (the records are as in 1)
+FORMAT_VERSION = 2
 
 
 def versions() -> dict:
+    """Python, numpy, nedyn, every registered engine's package, and the URDF catalogue."""
+    packages = {name: registry.engine_class(name).package for name in registry.names()}
+    packages[ERD] = ERD
     out = {"python": platform.python_version(), "numpy": np.__version__, "nedyn": nedyn.__version__}
-    for name, package in ENGINE_PACKAGES.items():
+    for name, package in packages.items():
+        if package is None:          # stored figures have no package
+            continue
         try:
             out[name] = importlib.metadata.version(package)
         except importlib.metadata.PackageNotFoundError:
@@ -51,6 +60,7 @@ def write_atomically(path: str, text: str) -> None:
 def to_json(results, command: list, seed: int) -> str:
     """All records, lint, versions, the command line and the seed: same inputs, same text."""
     doc = {
+        "format_version": FORMAT_VERSION,
         "command": command,
         "seed": seed,
         "versions": versions(),
@@ -58,6 +68,20 @@ def to_json(results, command: list, seed: int) -> str:
         "records": [dataclasses.asdict(r) for r in records_of(results)],
     }
     return json.dumps(doc, indent=1, sort_keys=True) + "\n"
+
+
+def from_json(text: str, where: str = "the JSON file") -> dict:
+    """A check's JSON read back: {"command", "seed", "versions", "models" (label -> card and
+    lint), "records" (Record)}. Raises ValueError naming what is wrong."""
+    try:
+        doc = json.loads(text)
+        doc["records"] = [Record(**r) for r in doc["records"]]
+        models, seed, command = doc["models"], doc["seed"], doc["command"]
+    except (ValueError, KeyError, TypeError) as e:
+        raise ValueError(f"{where} is not the JSON of nedyn check ({type(e).__name__}: {e})") from None
+    if not (isinstance(models, dict) and isinstance(seed, int) and isinstance(command, list)):
+        raise ValueError(f"{where} is not the JSON of nedyn check (models, seed or command of the wrong type)")
+    return doc
 
 
 def baseline_of(results) -> str:

@@ -14,8 +14,9 @@ import numpy as np
 
 import nedyn
 
+from .. import registry
 from . import output
-from .sampling import sample
+from .compare import IDENTITY_ENGINE
 
 STATUS_ORDER = ("nedyn-fails", "engine-outlier", "agree", "unsupported")
 
@@ -36,12 +37,24 @@ def _matrix_cell(records: list) -> dict:
             "title": f"{worst.status}; worst error / budget = {ratio:.2g}"}
 
 
-def _figures(result, robot, states, folder: str, stem: str) -> list:
+def _at_sampled_states(record) -> bool:
+    """Whether the record's errors are over the sampled states (not nedyn's identities, not
+    an engine that answers at states of its own)."""
+    if record.engine == IDENTITY_ENGINE:
+        return False
+    try:
+        return not registry.engine_class(record.engine).own_states
+    except ValueError:              # read back from a JSON file, the engine no longer registered
+        return True
+
+
+def _figures(result, folder: str, stem: str) -> list:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    answered = [r for r in result.records if r.error_by_joint and r.engine not in ("nedyn", "published")]
+    robot, states = result.case.robot, result.case.states
+    answered = [r for r in result.records if r.error_by_joint and _at_sampled_states(r)]
     out = []
 
     def save(fig, suffix, caption):
@@ -107,8 +120,45 @@ def _figures(result, robot, states, folder: str, stem: str) -> list:
     return out
 
 
-def write_report(results, folder: str, command: list, samples: int = 8, seed: int = 0) -> str:
-    """Write the report into folder; returns the path of its index."""
+def results_from_json(text: str, where: str) -> tuple:
+    """(results, command) of a check read back from its JSON file: the records as written,
+    each model read again from its recorded spec and sampled with the recorded samples and
+    seed (the figures need the robot and the states). A model that no longer loads keeps
+    its records and gets its page without figures."""
+    import argparse
+
+    import nedyn
+
+    from .cases import build_case
+    from .cli import add_check_arguments
+    from .run import ModelResult
+
+    doc = output.from_json(text, where)
+    command = doc["command"]
+    parser = argparse.ArgumentParser(prog="nedyn check", add_help=False, exit_on_error=False)
+    add_check_arguments(parser)
+    try:
+        if command[1:2] != ["check"]:
+            raise argparse.ArgumentError(None, f"it is not a 'nedyn check' command: {command[:2]}")
+        samples = parser.parse_args(command[2:]).samples
+    except (argparse.ArgumentError, SystemExit) as e:
+        raise ValueError(f"{where}: cannot read the samples from the recorded command {command}: {e}") from None
+    by_model = {}
+    for r in doc["records"]:
+        by_model.setdefault(r.model, []).append(r)
+    results = []
+    for label, model in doc["models"].items():
+        try:
+            case = build_case(model["card"]["spec"], samples, doc["seed"])
+        except (nedyn.ModelError, KeyError):
+            case = None
+        results.append(ModelResult(label, by_model.get(label, []), model["lint"], model["card"], case))
+    return results, command
+
+
+def write_report(results, folder: str, command: list) -> str:
+    """Write the report of the results (``run.ModelResult``, each with its case) into folder;
+    returns the path of its index."""
     import jinja2
 
     env = jinja2.Environment(loader=jinja2.PackageLoader("reference.check", "templates"),
@@ -135,19 +185,27 @@ def write_report(results, folder: str, command: list, samples: int = 8, seed: in
     for result in results:
         if "error" in result.card:
             continue
-        robot = nedyn.load(result.card["spec"])
-        states = sample(robot, samples, seed)
         table = {}
         for r in result.records:
             table.setdefault((r.engine, r.mode), {})[r.quantity] = r
         html = env.get_template("model.html.j2").render(
             result=result, card=result.card, versions=versions, quantities=quantities, table=table,
             findings=[r for r in findings if r.model == result.model],
-            reproduce=shlex.join(["nedyn", "check", result.model, "--samples", str(samples), "--seed", str(seed),
-                                  "--report", folder]),
-            figures=_figures(result, robot, states, folder, _slug(result.model)))
+            reproduce=_reproduce(result, command, folder),
+            figures=_figures(result, folder, _slug(result.model)) if result.case is not None else [],
+            figures_note=None if result.case is not None else
+            f"no figures: {result.card['spec']} no longer loads as it did when the check ran")
         _write(folder, page[result.model], html)
     return os.path.join(folder, "index.html")
+
+
+def _reproduce(result, command: list, folder: str) -> str:
+    """The command that checks this one model again, as the whole run did."""
+    if result.case is not None:
+        samples, seed = result.case.samples, result.case.seed
+        return shlex.join(["nedyn", "check", result.card["spec"], "--samples", str(samples), "--seed", str(seed),
+                           "--report", folder])
+    return shlex.join(command)
 
 
 def _write(folder: str, name: str, text: str) -> None:

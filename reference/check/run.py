@@ -1,10 +1,11 @@
-"""Running a check: models in worker processes, every engine and mode, every quantity."""
+"""Running a check: every engine on every case in a process of its own, every mode,
+every quantity; then the verdict."""
 
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import multiprocessing
-import os
 import signal
 import sys
 import time
@@ -13,64 +14,61 @@ from typing import NamedTuple
 import numpy as np
 
 import nedyn
+from nedyn.quantities import QUANTITIES
 
-from .. import NAMES, Unsupported, engine as make_engine
-from .compare import QUANTITIES, Record, compare, self_checks
-from .sampling import sample
+from .. import registry
+from ..base import Unsupported, variant
+from .cases import Case
+from .compare import Record, compare, self_checks
 from .verdict import ablations, decide
 
 
 class ModelResult(NamedTuple):
+    """A model's records after the verdict, its lint and card, and its case (None when
+    the result was read back from a JSON file whose model no longer loads)."""
+
     model: str
     records: list
     lint: list
     card: dict
+    case: Case | None = None
 
 
-def _engine(name: str, **options):
-    """An engine, with options (an ablation) for the engines that take them."""
-    if not options:
-        return make_engine(name)
-    return type(make_engine(name))(**options)
-
-
-def _diagnose(record: Record, robot, states) -> Record:
+def _diagnose(record: Record, case: Case) -> Record:
     """Try the known causes on a disagreeing record; the first that makes it vanish is its cause."""
     before = record.max_rel_err
-    for cause, options, mode, variant, explains in ablations(record.engine, record.mode):
+    engine_class = registry.engine_class(record.engine)
+    for cause, options, mode, compared, explains in ablations(engine_class(), record.mode):
         try:
-            with _engine(record.engine, **options).load(robot, mode) as instance:
-                if variant is not None:
-                    instance.compared_robot = {"robot": robot, "rigid_body": robot.rigid_body()}[variant]
-                after = compare(instance, record.quantity, states, record.model)
+            with engine_class(**options).load(case.robot, mode) as instance:
+                if compared is not None:
+                    instance.compared_robot = variant(case.robot, compared)
+                after = compare(instance, record.quantity, case.states, record.model)
         except Unsupported:
             continue
         if after.status != "unsupported" and not after.disagrees:
             return dataclasses.replace(record, cause=cause, evidence={
                 "before": before, "after": after.max_rel_err, "explains": explains,
                 "rebuilt": f"{record.engine} {mode}"
-                + (f" with {options}" if options else "") + (f", compared with robot.{variant}()" if variant else "")})
+                + (f" with {options}" if options else "") + (f", compared with robot.{compared}()" if compared else "")})
     return record
 
 
-def engine_records(model: str, engine_name: str, modes: tuple, samples: int, seed: int) -> list:
-    """The records of one engine on one model, before the verdict (run in its own process)."""
-    _inject_fault(model, engine_name)
-    robot, label = _load(model)
-    states = sample(robot, samples, seed)
-    engine = make_engine(engine_name)
+def engine_records(case: Case, engine_name: str, modes: tuple) -> list:
+    """The records of one engine on one case, before the verdict (run in its own process)."""
+    engine = registry.engine(engine_name)
     records = []
     for mode in modes:
         if mode not in engine.modes:
             continue
         try:
-            instance = engine.load(robot, mode)
+            instance = engine.load(case.robot, mode)
         except Unsupported as e:
-            records += _unsupported(label, engine, (mode,), str(e))
+            records += _unsupported(case.label, engine, (mode,), str(e))
             continue
         with instance:
-            found = [compare(instance, q, states, label) for q in QUANTITIES]
-        records += [_diagnose(r, robot, states) if r.disagrees else r for r in found]
+            found = [compare(instance, q, case.states, case.label) for q in QUANTITIES]
+        records += [_diagnose(r, case) if r.disagrees else r for r in found]
     return records
 
 
@@ -79,42 +77,21 @@ def _unsupported(label: str, engine, modes: tuple, reason: str) -> list:
                    compared_with=engine.compared_with) for mode in modes if mode in engine.modes for q in QUANTITIES]
 
 
-def _load(model: str):
-    from nedyn.catalogue import catalogue
-
-    robot = nedyn.load(model)
-    return robot, (model if model in catalogue() else robot.name)    # the name a user checks it by
-
-
-def _inject_fault(model: str, engine_name: str) -> None:
-    """For the fault tests: NEDYN_CHECK_FAULT=model:engine:crash (or :hang) makes that
-    engine's process die of a segmentation fault (or hang)."""
-    fault = os.environ.get("NEDYN_CHECK_FAULT", "")
-    if fault.rsplit(":", 1)[0] == f"{model}:{engine_name}":
-        if fault.endswith(":crash"):
-            os.kill(os.getpid(), signal.SIGSEGV)
-        elif fault.endswith(":hang"):
-            time.sleep(1e6)
-
-
-def _result(model: str, samples: int, seed: int, engine_records_by_engine: list) -> ModelResult:
-    """Decide the statuses of a model's records and wrap them with the model's card and lint."""
-    robot, label = _load(model)
-    records = self_checks(robot, sample(robot, samples, seed), label)
+def _result(case: Case, engine_records_by_engine: list) -> ModelResult:
+    """Decide the statuses of a case's records and wrap them with the model's card and lint."""
+    records = self_checks(case.robot, case.states, case.label)
     for found in engine_records_by_engine:
         records += found
     by_quantity = {}
     for r in records:
         by_quantity.setdefault(r.quantity, []).append(r)
     records = [r for group in by_quantity.values() for r in decide(group)]
-    card = {"name": robot.name, "spec": str(model), "joints": robot.n, "types": robot.joint_summary,
-            "shape": "chain" if robot.is_chain else "tree", "mass": float(robot.mass.sum()), "source": robot.source}
-    return ModelResult(label, sorted(records, key=lambda r: r.key), list(robot.lint), card)
+    return ModelResult(case.label, sorted(records, key=lambda r: r.key), case.lint, case.card, case)
 
 
-def check_model(model: str, engines: tuple, modes: tuple, samples: int, seed: int) -> ModelResult:
-    """Every comparison of one model, in this process (see run() for the isolated way)."""
-    return _result(model, samples, seed, [engine_records(model, e, modes, samples, seed) for e in engines])
+def check_case(case: Case, engines: tuple, modes: tuple) -> ModelResult:
+    """Every comparison of one case, in this process (see run() for the isolated way)."""
+    return _result(case, [engine_records(case, e, modes) for e in engines])
 
 
 def _child(conn, task) -> None:
@@ -167,26 +144,22 @@ def _records_of(outcome, task) -> list:
     kind, value = outcome
     if kind == "ok":
         return value
-    model, engine_name, modes = task[:3]
+    case, engine_name, modes = task
     if kind == "crash":
         name = signal.Signals(-value).name if value is not None and value < 0 else f"exit code {value}"
-        reason = f"the {engine_name} process died ({name}) while checking {model}"
+        reason = f"the {engine_name} process died ({name}) while checking {case.label}"
     elif kind == "timeout":
-        reason = f"the {engine_name} process did not finish within {value:g} s on {model}"
+        reason = f"the {engine_name} process did not finish within {value:g} s on {case.label}"
     else:
-        reason = f"the check of {engine_name} on {model} failed: {value}"
-    return _unsupported(_load(model)[1], make_engine(engine_name), modes, reason)
+        reason = f"the check of {engine_name} on {case.label} failed: {value}"
+    return _unsupported(case.label, registry.engine(engine_name), modes, reason)
 
 
 def _preload(engines: tuple) -> None:
     """Import the engines once, before the processes fork: each process then starts in
     milliseconds (its engine state, made after the fork, is still its own)."""
-    import importlib
-
-    modules = {"pinocchio": ["pinocchio"], "mujoco": ["mujoco"], "pybullet": [],
-               "rtb": ["roboticstoolbox", "spatialmath"], "published": []}
     for name in engines:
-        for module in modules.get(name, []):
+        for module in registry.engine_class(name).preload:
             try:
                 importlib.import_module(module)
             except ImportError:          # the engine's own load says so, as Unsupported
@@ -195,36 +168,29 @@ def _preload(engines: tuple) -> None:
     nedyn.ne(robot, np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)))
 
 
-def run(models: list, engines: tuple = NAMES, modes: tuple = ("native", "canonical"), samples: int = 8,
-        seed: int = 0, jobs: int = 1, progress: bool = False, timeout: float = 600.0) -> list:
-    """Check the models; returns one ModelResult per model, in the order given.
+def run(cases: list, engines: tuple | None = None, modes: tuple = ("native", "canonical"), jobs: int = 1,
+        progress: bool = False, timeout: float = 600.0) -> list:
+    """Check the cases (``cases.build_case``); returns one ModelResult per case, in the order given.
 
-    Each engine runs on each model in a fresh process of its own (fresh engine state, and
-    a segmentation fault or a hang costs only that engine's records, as 'unsupported'
-    with the reason), at most jobs processes at a time, each within timeout seconds.
+    engines: registered engine names (default: every registered engine). Each engine runs
+    on each case in a fresh process of its own (fresh engine state, and a segmentation
+    fault or a hang costs only that engine's records, as 'unsupported' with the reason),
+    at most jobs processes at a time, each within timeout seconds.
     """
-    loadable, results = [], {}
-    for m in models:
-        try:
-            nedyn.load(m)
-            loadable.append(m)
-        except nedyn.ModelError as e:
-            results[m] = ModelResult(str(m), [], [], {"error": str(e)})
-    tasks = [(m, e, tuple(modes), samples, seed) for m in loadable for e in engines]
+    engines = registry.names() if engines is None else tuple(engines)
+    tasks = [(case, e, tuple(modes)) for case in cases for e in engines]
     _preload(engines)
     count = [0]
 
     def done(k):
         count[0] += 1
-        _progress(progress, count[0], len(tasks), tasks[k][0])
+        _progress(progress, count[0], len(tasks), tasks[k][0].label)
 
     outcomes = _isolated(tasks, jobs, timeout, done)
-    for m in loadable:
-        found = [_records_of(o, t) for o, t in zip(outcomes, tasks) if t[0] == m]
-        results[m] = _result(m, samples, seed, found)
+    results = [_result(case, [_records_of(o, t) for o, t in zip(outcomes, tasks) if t[0] is case]) for case in cases]
     if progress:
         sys.stderr.write("\n")
-    return [results[m] for m in models]
+    return results
 
 
 def _progress(show: bool, done: int, total: int, model: str) -> None:

@@ -7,7 +7,8 @@ import pytest
 import nedyn
 import pinocchio_reference
 from nedyn.cli import main
-from samples import BRANCHY as VALID
+from bad_files import BAD_URDFS as BAD, edit
+from robot_texts import BRANCHY as VALID
 from tolerances import ROUNDING, scaled_error
 
 
@@ -18,9 +19,6 @@ def write(tmp_path, text, name="robot.urdf"):
     return path
 
 
-def edit(old, new):
-    assert old in VALID, old
-    return VALID.replace(old, new, 1)
 
 
 def test_valid_urdf_loads_as_a_tree(tmp_path):
@@ -101,56 +99,6 @@ def test_meshes_are_never_opened(tmp_path):
     nedyn.load(write(tmp_path, VALID))      # the mesh files do not exist
 
 
-# (case, text, fragments of the message after the file name)
-BAD = [
-    ("broken XML", VALID.replace("</robot>", ""), ["invalid XML"]),
-    ("root is not robot", VALID.replace("<robot name", "<robo name").replace("</robot>", "</robo>"),
-     ["the root element is <robo>"]),
-    ("robot without name", edit('<robot name="branchy">', "<robot>"), ["<robot> (line 2) has no 'name'"]),
-    ("link without name", edit('<link name="tool"/>', "<link/>"), ["<link> at line", "no 'name'"]),
-    ("duplicated link", edit('<link name="tool"/>', '<link name="tool"/><link name="tool"/>'),
-     ["link 'tool'", "duplicated link name"]),
-    ("duplicated joint", VALID.replace('<joint name="slide"', '<joint name="elbow"'),
-     ["joint 'elbow'", "duplicated joint name"]),
-    ("joint without type", edit('name="elbow" type="continuous"', 'name="elbow"'),
-     ["joint 'elbow'", "no 'type' attribute"]),
-    ("joint without parent", edit('<parent link="upper"/><child link="fore"/>', '<child link="fore"/>'),
-     ["joint 'elbow'", 'missing <parent link="..."/>']),
-    ("missing parent link", edit('<parent link="upper"/><child link="fore"/>', '<parent link="arm"/><child link="fore"/>'),
-     ["joint 'elbow'", "parent link 'arm' does not exist"]),
-    ("missing child link", edit('<child link="tool"/>', '<child link="nothing"/>'),
-     ["joint 'tool_mount'", "child link 'nothing' does not exist"]),
-    ("link with two parents", edit('<child link="slider"/>', '<child link="fore"/>'),
-     ["joint 'slide'", "link 'fore' is already the child of joint 'elbow'"]),
-    ("two roots", edit('<link name="tool"/>', '<link name="tool"/><link name="stray"/>'),
-     ["2 root links ('base', 'stray')"]),
-    ("cycle", VALID.replace("</robot>", '<link name="a"/><link name="b"/>'
-                            '<joint name="ab" type="fixed"><parent link="a"/><child link="b"/></joint>'
-                            '<joint name="ba" type="fixed"><parent link="b"/><child link="a"/></joint></robot>'),
-     ["links ['a', 'b'] are not reachable from the root 'base'", "cycle"]),
-    ("floating joint", edit('name="elbow" type="continuous"', 'name="elbow" type="floating"'),
-     ["joint 'elbow'", "a floating joint"]),
-    ("planar joint", edit('name="elbow" type="continuous"', 'name="elbow" type="planar"'),
-     ["joint 'elbow'", "a planar joint"]),
-    ("unknown joint type", edit('name="elbow" type="continuous"', 'name="elbow" type="ball"'),
-     ["joint 'elbow'", "unknown joint type 'ball'"]),
-    ("NaN mass", edit('<mass value="2.0"/>', '<mass value="nan"/>'), ["link 'upper'", "<mass value='nan'>: numbers must be finite"]),
-    ("infinite origin", edit('<origin xyz="0.4 0 0"', '<origin xyz="0.4 inf 0"'),
-     ["joint 'elbow'", "<origin xyz='0.4 inf 0'>: numbers must be finite"]),
-    ("negative mass", edit('<mass value="2.0"/>', '<mass value="-2.0"/>'), ["link 'upper'", "must be >= 0, got -2"]),
-    ("inertial without mass", edit('<mass value="2.0"/>', ""), ["link 'upper'", "needs both <mass> and <inertia>"]),
-    ("inertia without izz", edit('iyy="0.04" iyz="0" izz="0.05"', 'iyy="0.04" iyz="0"'),
-     ["link 'upper'", "<inertia> has no 'izz' attribute"]),
-    ("mass not a number", edit('<mass value="2.0"/>', '<mass value="two"/>'), ["link 'upper'", "<mass value='two'>"]),
-    ("origin with two numbers", edit('<origin xyz="0.4 0 0"', '<origin xyz="0.4 0"'),
-     ["joint 'elbow'", "expected 3 numbers, got 2"]),
-    ("zero axis", edit('<axis xyz="0 1 0"/>', '<axis xyz="0 0 0"/>'), ["joint 'elbow'", "zero vector"]),
-    ("mimic without joint", edit('<mimic joint="elbow"', "<mimic"), ["joint 'slide'", "<mimic> has no 'joint'"]),
-    ("negative damping", edit('damping="0.5"', 'damping="-0.5"'), ["joint 'shoulder'", "must be >= 0"]),
-    ("limits reversed", edit('lower="-2" upper="2"', 'lower="2" upper="-2"'), ["joint 'shoulder'", "lower 2 > upper -2"]),
-    ("no movable joint", VALID.replace('type="revolute"', 'type="fixed"').replace('type="continuous"', 'type="fixed"')
-     .replace('type="prismatic"', 'type="fixed"'), ["robot 'branchy' has no movable joint"]),
-]
 
 
 @pytest.mark.parametrize("text,fragments", [b[1:] for b in BAD], ids=[b[0] for b in BAD])

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given
 
 import findings
-import identities
+import physics_identities as identities
 import nedyn
 import pinocchio_reference
 from strategies import random_states, seeds

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 
-import identities
+import physics_identities as identities
 import lagrange
 import nedyn
 from strategies import dh_tables, random_states, seeds

@@ -1,8 +1,6 @@
-"""Bad input everywhere a user meets it: every malformed file refused by nedyn.load with
-a ModelError, and by `nedyn info` and `nedyn check` with exit status 2 and one line;
-hypothesis mutating real files; atomic writes."""
-
-import os
+"""Bad input to the library and its command line: every malformed file refused by
+nedyn.load with a ModelError, and by `nedyn info` with exit status 2 and one line;
+hypothesis mutating real files. (The harness's own: tests/harness/test_check_bad_input.py.)"""
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -10,37 +8,30 @@ from hypothesis import strategies as st
 from lxml import etree
 
 import nedyn
+from bad_files import ALL_BAD as CASES, VALID_TOML
 from nedyn.cli import main
-from reference.check.output import write_atomically
-from samples import BRANCHY
-from test_dh_file import BAD_FILES, VALID as VALID_TOML
-from test_urdf_file import BAD as BAD_URDFS
-
-CASES = ([(f"dh: {c[0]}", c[1], ".toml") for c in BAD_FILES] + [(f"urdf: {c[0]}", c[1], ".urdf") for c in BAD_URDFS]
-         + [("urdf: no link", '<robot name="x"/>', ".urdf"),
-            ("dh: no joint", 'name = "x"\nconvention = "standard"\njoints = []\n', ".toml")])
+from robot_texts import BRANCHY
 
 
-@pytest.mark.parametrize("command", ["info", "check"])
+
 @pytest.mark.parametrize("text,suffix", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
-def test_bad_file_exits_2_with_one_line(tmp_path, capsys, command, text, suffix):
+def test_bad_file_exits_2_with_one_line(tmp_path, capsys, text, suffix):
     path = tmp_path / f"robot{suffix}"
     path.write_text(text)
     with pytest.raises(nedyn.ModelError):
         nedyn.load(path)
-    assert main([command, str(path)]) == 2
+    assert main(["info", str(path)]) == 2
     captured = capsys.readouterr()
     assert captured.out == "" and captured.err.count("\n") == 1
     assert captured.err.startswith(f"nedyn: error: {path}") and "Traceback" not in captured.err
 
 
-@pytest.mark.parametrize("command", ["info", "check"])
 @pytest.mark.parametrize("target,message", [("absent.urdf", "no such file"), ("folder.urdf", "is a directory"),
                                             ("robot.yaml", "unknown file type")])
-def test_missing_or_wrong_paths_exit_2(tmp_path, capsys, command, target, message):
+def test_missing_or_wrong_paths_exit_2(tmp_path, capsys, target, message):
     (tmp_path / "folder.urdf").mkdir()
     (tmp_path / "robot.yaml").write_text("x: 1")
-    assert main([command, str(tmp_path / target)]) == 2
+    assert main(["info", str(tmp_path / target)]) == 2
     assert message in capsys.readouterr().err
 
 
@@ -121,20 +112,3 @@ def test_fuzzed_urdf_loads_or_is_refused(tmp_path, text):
 @given(text=mutated_tomls())
 def test_fuzzed_dh_file_loads_or_is_refused(tmp_path, text):
     loads_or_is_refused(tmp_path, text, ".toml")
-
-
-# -- atomic writes
-
-def test_an_interrupted_write_leaves_the_old_file_whole(tmp_path, monkeypatch):
-    target = tmp_path / "check.json"
-    target.write_text("old")
-
-    def interrupted(*args):
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(os, "replace", interrupted)
-    with pytest.raises(KeyboardInterrupt):
-        write_atomically(str(target), "new " * 1000)
-    assert target.read_text() == "old" and os.listdir(tmp_path) == ["check.json"]
-
-

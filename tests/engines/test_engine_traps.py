@@ -10,7 +10,7 @@ import engine_check
 import nedyn
 import reference
 from nedyn.dh import DHJoint, DHTable, rotx
-from samples import BRANCHY
+from robot_texts import BRANCHY
 from tolerances import scaled_error
 
 # the slide beyond its 0.3 m limit, every joint moving

@@ -1,0 +1,81 @@
+"""The quantities of the dynamic model, by the one name each has everywhere.
+
+Every quantity nedyn computes and the harness compares is one row here: its name (used
+by ``nedyn eval``, in the JSON records, in the report and as the method a reference
+engine answers it with), the nedyn function that computes it, the state arrays it takes
+and a one-line description. Function names and quantity names differ where the
+lecture's name of the function is kept (``nedyn.ne`` computes ``inverse_dynamics``,
+``nedyn.inertia`` the ``mass_matrix``, ``nedyn.accel`` the ``forward_dynamics``); the
+README maps both to Pinocchio's and the toolbox's names.
+
+    >>> from nedyn.quantities import QUANTITIES
+    >>> QUANTITIES["mass_matrix"].evaluate(robot, q=q)     # nedyn.inertia(robot, q)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from types import MappingProxyType
+from typing import Callable
+
+from . import dynamics, factorisation, simulation
+
+#: the state arrays a quantity can take, each shape (..., n): positions, velocities,
+#: accelerations and joint forces
+INPUTS = ("q", "qd", "qdd", "u")
+
+
+@dataclasses.dataclass(frozen=True)
+class Quantity:
+    """One term of the dynamic model."""
+
+    name: str                # the one name: CLI, JSON, report, engine method
+    function: Callable       # nedyn's: function(robot, *inputs)
+    inputs: tuple            # names from INPUTS, in the function's order
+    description: str         # one line, for the CLI and the report
+    matrix: bool = False     # (..., n, n) rather than (..., n)
+    #: the quantity whose inverse this is (forward dynamics inverts inverse dynamics): an
+    #: answer is then judged by putting it back into that one (a backward error)
+    inverse_of: str | None = None
+
+    @property
+    def function_name(self) -> str:
+        """The name of the nedyn function, ``nedyn.<function_name>``."""
+        return getattr(self.function, "public_name", self.function.__name__)
+
+    def evaluate(self, robot, **states):
+        """nedyn's value at the states (arrays named as in ``inputs``; others are ignored)."""
+        return self.function(robot, *(states[k] for k in self.inputs))
+
+
+def _christoffel(robot, q, qd):
+    return factorisation.coriolis_matrix(robot, q, qd, method="christoffel")
+
+
+_christoffel.public_name = 'coriolis_matrix(..., method="christoffel")'
+
+_TABLE = (
+    Quantity("inverse_dynamics", dynamics.ne, ("q", "qd", "qdd"),
+             "complete inverse dynamics u = M qdd + c + g + F(qd)"),
+    Quantity("gravity", dynamics.gravity, ("q",), "gravity term g(q)"),
+    Quantity("coriolis", dynamics.coriolis, ("q", "qd"), "Coriolis and centrifugal term c(q, qd)"),
+    Quantity("mass_matrix", dynamics.inertia, ("q",), "inertia matrix M(q)", matrix=True),
+    Quantity("momentum", dynamics.momentum, ("q", "qd"), "generalised momentum p = M(q) qd"),
+    Quantity("forward_dynamics", simulation.accel, ("q", "qd", "u"), "forward dynamics qdd = M^-1 (u - n(q, qd))",
+             inverse_of="inverse_dynamics"),
+    Quantity("coriolis_matrix", _christoffel, ("q", "qd"),
+             "the Christoffel Coriolis matrix C(q, qd), C qd = c (Kawasaki's formula)", matrix=True),
+)
+
+#: name -> Quantity, in the order above
+QUANTITIES = MappingProxyType({q.name: q for q in _TABLE})
+
+
+def by_name(name: str) -> Quantity:
+    """The quantity called name, or by its nedyn function's name (``ne``, ``inertia``, ``accel``)."""
+    if name in QUANTITIES:
+        return QUANTITIES[name]
+    for q in _TABLE:
+        if q.function.__name__ == name:
+            return q
+    raise ValueError(f"unknown quantity {name!r} (quantities: {', '.join(QUANTITIES)})")

@@ -1,0 +1,73 @@
+"""Bad input to `nedyn check` and `nedyn report`: one line on stderr, exit status 2, before
+any work; and files written atomically."""
+
+import os
+
+import pytest
+
+import nedyn
+from bad_files import ALL_BAD
+from nedyn.cli import main
+from reference.check.output import write_atomically
+
+
+@pytest.mark.parametrize("text,suffix", [c[1:] for c in ALL_BAD], ids=[c[0] for c in ALL_BAD])
+def test_bad_file_exits_2_with_one_line(tmp_path, capsys, text, suffix):
+    path = tmp_path / f"robot{suffix}"
+    path.write_text(text)
+    with pytest.raises(nedyn.ModelError):
+        nedyn.load(path)
+    assert main(["check", str(path)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1
+    assert captured.err.startswith(f"nedyn: error: {path}") and "Traceback" not in captured.err
+
+
+@pytest.mark.parametrize("target,message", [("absent.urdf", "no such file"), ("folder.urdf", "is a directory"),
+                                            ("robot.yaml", "unknown file type")])
+def test_missing_or_wrong_paths_exit_2(tmp_path, capsys, target, message):
+    (tmp_path / "folder.urdf").mkdir()
+    (tmp_path / "robot.yaml").write_text("x: 1")
+    assert main(["check", str(tmp_path / target)]) == 2
+    assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["check", "puma561"], "unknown model 'puma561'"),
+    (["check", "ur5", "--engines", "bullet"], "--engines: unknown engine 'bullet'"),
+    (["check", "ur5", "--baseline", "/no/such/baseline.json"], "no such file"),
+    (["check", "ur5", "--update-baseline"], "--update-baseline needs --baseline FILE"),
+    (["check", "ur5", "--samples", "0"], "--samples and --jobs must be at least 1"),
+])
+def test_check_bad_arguments_exit_2_with_one_line(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("text,message", [
+    (None, "cannot read"),
+    ("{not json", "is not the JSON of nedyn check"),
+    ('{"records": []}', "is not the JSON of nedyn check"),
+    ('{"records": [], "models": {}, "seed": 0, "command": ["nedyn", "info", "x"]}', "cannot read the samples"),
+])
+def test_report_of_a_bad_json_file_exits_2_with_one_line(tmp_path, capsys, text, message):
+    path = tmp_path / "check.json"
+    if text is not None:
+        path.write_text(text)
+    assert main(["report", str(path), "--out", str(tmp_path / "report")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err and str(path) in err
+
+
+def test_an_interrupted_write_leaves_the_old_file_whole(tmp_path, monkeypatch):
+    target = tmp_path / "check.json"
+    target.write_text("old")
+
+    def interrupted(*args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "replace", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write_atomically(str(target), "new " * 1000)
+    assert target.read_text() == "old" and os.listdir(tmp_path) == ["check.json"]
