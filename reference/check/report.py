@@ -140,9 +140,13 @@ def results_from_json(text: str, where: str) -> tuple:
     try:
         if command[1:2] != ["check"]:
             raise argparse.ArgumentError(None, f"it is not a 'nedyn check' command: {command[:2]}")
-        samples = parser.parse_args(command[2:]).samples
+        args = parser.parse_args(command[2:])
     except (argparse.ArgumentError, SystemExit) as e:
         raise ValueError(f"{where}: cannot read the samples from the recorded command {command}: {e}") from None
+    samples = args.samples
+    from nedyn.catalogue import catalogue
+
+    order = list(args.models or catalogue())       # the run's order: as given, or the catalogue's
     by_model = {}
     for r in doc["records"]:
         by_model.setdefault(r.model, []).append(r)
@@ -153,6 +157,7 @@ def results_from_json(text: str, where: str) -> tuple:
         except (nedyn.ModelError, KeyError):
             case = None
         results.append(ModelResult(label, by_model.get(label, []), model["lint"], model["card"], case))
+    results.sort(key=lambda r: order.index(r.card.get("spec")) if r.card.get("spec") in order else len(order))
     return results, command
 
 

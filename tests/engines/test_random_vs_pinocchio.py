@@ -7,7 +7,8 @@ from hypothesis import given, note
 
 import nedyn
 import reference
-from reference.check.compare import QUANTITIES, compare
+from nedyn.quantities import QUANTITIES
+from reference.check.compare import compare
 from reference.check.sampling import sample
 from strategies import dh_tables, seeds
 from urdf_trees import to_urdf, trees

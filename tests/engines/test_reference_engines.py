@@ -10,7 +10,7 @@ import nedyn
 import reference
 from nedyn.catalogue import catalogue
 
-ENGINE_MODES = [(name, mode) for name in reference.NAMES for mode in reference.engine(name).modes]
+ENGINE_MODES = [(name, mode) for name in reference.names() for mode in reference.engine(name).modes]
 
 # the built-in DH models and ten example-robot-data robots of different shapes: chains,
 # trees, hands, quadrupeds, humanoids, continuous and prismatic joints
@@ -106,7 +106,7 @@ def test_rtb_agrees_on_dh_robots_after_loading_others():
 
 
 def test_engines_name_and_version():
-    for name in reference.NAMES:
+    for name in reference.names():
         engine = reference.engine(name)
         assert engine.name == name and engine.version and engine.budget_reason
     with pytest.raises(ValueError, match="unknown engine 'bullet'"):
@@ -115,7 +115,7 @@ def test_engines_name_and_version():
 
 def test_unsupported_quantity_says_why():
     with reference.engine("mujoco").load(nedyn.load("ur5"), "native") as instance:
-        with pytest.raises(reference.Unsupported, match="MuJoCo exposes no Coriolis matrix"):
+        with pytest.raises(reference.Unsupported, match="mujoco has no Christoffel Coriolis matrix"):
             instance.coriolis_matrix(np.zeros(6), np.zeros(6))
     with reference.engine("pybullet").load(nedyn.load("ur5"), "native") as instance:
         with pytest.raises(reference.Unsupported, match="no forward-dynamics call"):

@@ -99,19 +99,6 @@ def test_baseline_catches_what_got_worse(tmp_path):
     assert json.loads(baseline.read_text()) == doc                     # --baseline never overwrites it
 
 
-@pytest.mark.parametrize("argv,message", [
-    (["check", "puma561"], "unknown model 'puma561'"),
-    (["check", "ur5", "--engines", "bullet"], "--engines: unknown engine 'bullet'"),
-    (["check", "ur5", "--baseline", "/no/such/baseline.json"], "no such file"),
-    (["check", "ur5", "--update-baseline"], "--update-baseline needs --baseline FILE"),
-    (["check", "ur5", "--samples", "0"], "--samples and --jobs must be at least 1"),
-])
-def test_check_bad_input_exits_2_with_one_line(argv, message, capsys):
-    assert main(argv) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and message in err and "Traceback" not in err
-
-
 CHROMIUM = shutil.which("chromium")
 
 
@@ -157,21 +144,19 @@ def test_a_difference_of_readings_needs_an_independent_witness():
     assert decide([engine_side])[0].status == "engine-outlier"
 
 
-@pytest.mark.parametrize("fault,reason", [
-    ("crash", "the pybullet process died (SIGSEGV) while checking ur5"),
-    ("hang", "the pybullet process did not finish within 3 s on ur5"),
-])
-def test_an_engine_that_crashes_or_hangs_costs_only_its_records(tmp_path, fault, reason):
-    import os
 
-    out = tmp_path / "check.json"
-    run = subprocess.run([sys.executable, "-m", "nedyn", "check", "ur5", "planar2r", "--samples", "2",
-                          "--timeout", "3", "--json", str(out)], capture_output=True, text=True,
-                         env={**os.environ, "NEDYN_CHECK_FAULT": f"ur5:pybullet:{fault}"}, timeout=120)
+
+def test_the_report_is_rebuilt_from_the_json_alone(tmp_path):
+    """`nedyn report CHECK.json --out DIR` writes the same pages the run wrote (the models read
+    again from the recorded specs, sampled with the recorded samples and seed)."""
+    first, again, out = tmp_path / "first", tmp_path / "again", tmp_path / "check.json"
+    run = run_check("planar2r", "bolt", *FAST, "--report", str(first), "--json", str(out))
     assert run.returncode == 0, run.stdout + run.stderr
-    records = json.loads(out.read_text())["records"]
-    broken = [r for r in records if r["model"] == "ur5" and r["engine"] == "pybullet"]
-    assert broken and all(r["status"] == "unsupported" and r["cause"] == reason for r in broken)
-    others = [r for r in records if r["model"] == "ur5" and r["engine"] == "pinocchio" and r["mode"] == "native"]
-    assert {r["status"] for r in others} == {"agree"}                 # the run went on
-    assert any(r["model"] == "planar2r" and r["engine"] == "pybullet" and r["status"] == "agree" for r in records)
+    assert json.loads(out.read_text())["format_version"] == 2
+    rebuilt = subprocess.run([sys.executable, "-m", "nedyn", "report", str(out), "--out", str(again)],
+                             capture_output=True, text=True)
+    assert rebuilt.returncode == 0, rebuilt.stderr
+    assert rebuilt.stdout.strip() == f"report: {again / 'index.html'}"
+    assert sorted(p.name for p in first.iterdir()) == sorted(p.name for p in again.iterdir())
+    for page in first.glob("*.html"):
+        assert (again / page.name).read_text().replace(str(again), str(first)) == page.read_text(), page.name

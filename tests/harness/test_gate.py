@@ -8,34 +8,35 @@ reason."""
 
 import pytest
 
-import nedyn
 import reference
-from reference.check.cli import default_models
-from reference.check.compare import QUANTITIES, SELF_CHECKS
-from reference.check.run import check_model
+from nedyn.catalogue import catalogue
+from nedyn.quantities import QUANTITIES
+from reference.check import check_case, default_cases
+from reference.check.compare import IDENTITY_ENGINE, IDENTITY_MODE, SELF_CHECKS
 
 SAMPLES, SEED = 4, 0
-_CACHE: dict = {}
+CASES = {case.label: case for case in default_cases(SAMPLES, SEED)}
+_RECORDS: dict = {}
 
 
-def _cases():
-    cases = []
-    for model in default_models():
-        cases += [(model, "nedyn", "identity", q) for q in SELF_CHECKS]
-        for name in reference.NAMES:
+def _ids():
+    ids = []
+    for label in CASES:
+        ids += [(label, IDENTITY_ENGINE, IDENTITY_MODE, q) for q in SELF_CHECKS]
+        for name in reference.names():
             for mode in reference.engine(name).modes:
-                cases += [(model, name, mode, q) for q in QUANTITIES]
-    return cases
+                ids += [(label, name, mode, q) for q in QUANTITIES]
+    return ids
 
 
-def _records(model: str) -> dict:
-    if model not in _CACHE:
-        result = check_model(model, reference.NAMES, ("native", "canonical"), SAMPLES, SEED)
-        _CACHE[model] = {(r.engine, r.mode, r.quantity): r for r in result.records}
-    return _CACHE[model]
+def _records(label: str) -> dict:
+    if label not in _RECORDS:
+        result = check_case(CASES[label], reference.names(), ("native", "canonical"))
+        _RECORDS[label] = {(r.engine, r.mode, r.quantity): r for r in result.records}
+    return _RECORDS[label]
 
 
-@pytest.mark.parametrize("model,engine,mode,quantity", _cases(), ids=lambda x: x)
+@pytest.mark.parametrize("model,engine,mode,quantity", _ids(), ids=lambda x: x)
 def test_gate(model, engine, mode, quantity):
     record = _records(model)[engine, mode, quantity]
     if record.status == "unsupported":
@@ -46,5 +47,16 @@ def test_gate(model, engine, mode, quantity):
         f"joint {record.worst_joint}; {record.cause}; {record.evidence}")
 
 
-def test_gate_covers_every_default_model():
-    assert len(default_models()) == len([n for n in nedyn.catalogue.catalogue()]) - 3   # ur3, 2 without joints
+def test_gate_covers_every_model_nedyn_loads():
+    """Every catalogue model is in the gate but those nedyn refuses to load, and those are
+    exactly the files `nedyn models` lists as refused (no movable joint, no robot name)."""
+    import nedyn
+
+    refused = []
+    for name in catalogue():
+        try:
+            nedyn.load(name)
+        except nedyn.ModelError:
+            refused.append(name)
+    assert sorted(CASES) == sorted(set(catalogue()) - set(refused))
+    assert refused and all(name not in CASES for name in refused)

@@ -53,7 +53,7 @@ def test_eval_inertia_prints_the_matrix(capsys):
     (["eval", "puma560", "gravity", "--q", "1", "2"], "--q: expected 6 numbers, got 2"),
     (["eval", "puma560", "gravity", "--pose", "qx"], "has no pose 'qx' (poses: qz, qr, qs, qn)"),
     (["eval", "puma560", "gravity"], "--pose NAME or --q"),
-    (["eval", "puma560", "gravity", "--pose", "qn", "--no-gravity"], "apply to the quantity 'ne' only"),
+    (["eval", "puma560", "gravity", "--pose", "qn", "--no-gravity"], "apply to the quantity 'inverse_dynamics' only"),
     (["eval", "puma560", "ne", "--q", "a", "0", "0", "0", "0", "0"], "--q: could not convert"),
     (["info", "nonexistent"], "unknown model 'nonexistent'"),
     (["info", "/no/such/robot.toml"], "/no/such/robot.toml: no such file"),
@@ -72,3 +72,28 @@ def test_python_dash_m_is_the_same_program():
     assert run.stdout.splitlines()[2].split() == ["q2", "31.63988"]
     bad = subprocess.run([sys.executable, "-m", "nedyn", "info", "broken.toml"], capture_output=True, text=True)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+@pytest.mark.parametrize("quantity", ["inverse_dynamics", "ne", "mass_matrix", "inertia", "forward_dynamics",
+                                      "accel", "coriolis_matrix", "coriolis", "momentum", "gravity"])
+def test_eval_takes_every_quantity_by_its_name_or_its_function(quantity, capsys):
+    """The CLI reads the quantity table: every quantity, by its one name or by nedyn's function name."""
+    from nedyn.quantities import by_name
+
+    q = by_name(quantity)
+    options = {"qd": ["--qd", "0.1", "0.2"], "qdd": ["--qdd", "1", "2"], "u": ["--u", "3", "4"]}
+    argv = ["eval", "planar2r", quantity, "--q", "0.3", "0.4"] + [x for k in q.inputs[1:] for x in options[k]]
+    assert main(argv) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == f"planar2r: {q.description}"
+    robot = nedyn.load("planar2r")
+    state = {"q": [0.3, 0.4], "qd": [0.1, 0.2], "qdd": [1.0, 2.0], "u": [3.0, 4.0]}
+    expected = np.atleast_2d(q.evaluate(robot, **{k: np.array(v) for k, v in state.items()}))
+    rows = out[2:] if q.matrix else out[1:]
+    printed = np.array([[float(x) for x in line.split()[1:]] for line in rows])
+    assert printed.reshape(expected.shape) == pytest.approx(expected, rel=1e-6, abs=1e-12)
+
+
+def test_eval_refuses_an_input_the_quantity_does_not_take(capsys):
+    assert main(["eval", "planar2r", "gravity", "--q", "0", "0", "--qdd", "1", "1"]) == 2
+    assert "--qdd does not apply to gravity (it takes q)" in capsys.readouterr().err

@@ -5,7 +5,8 @@ and for `nedyn check` alike."""
 import numpy as np
 
 import nedyn
-from reference.check.compare import QUANTITIES, compare
+from nedyn.quantities import QUANTITIES
+from reference.check.compare import compare
 from reference.check.sampling import States
 
 

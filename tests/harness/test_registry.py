@@ -1,0 +1,115 @@
+"""The engine registry: an engine is one adapter and one registry entry. A small extra
+engine registered here runs through `nedyn check` like the real ones: its records, its
+verdicts, its crashes and hangs, its version in the JSON."""
+
+import faulthandler
+import json
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+
+import nedyn
+import reference
+from nedyn.cli import main
+from nedyn.quantities import QUANTITIES
+from reference.base import DYNAMICS, Engine, Instance
+
+
+class NedynItselfEngine(Engine):
+    """An engine that answers with nedyn's own functions on nedyn's Robot (an 'engine'
+    that cannot disagree): gravity and inverse dynamics only, canonical mode only."""
+
+    name = "selfcheck"
+    package = "numpy"
+    modes = ("canonical",)
+    witnesses = {"canonical": frozenset({DYNAMICS})}
+    quantities = frozenset({"gravity", "inverse_dynamics"})
+    compared_with = "robot"
+
+    def __init__(self, wrong_by: float = 0.0, fault: str | None = None):
+        self.wrong_by, self.fault = wrong_by, fault
+
+    def _open(self, robot, mode):
+        if self.fault == "crash":
+            faulthandler.disable()          # pytest's handler would print this process's stack
+            os.kill(os.getpid(), signal.SIGSEGV)
+        if self.fault == "hang":
+            time.sleep(1e6)
+        return NedynItselfInstance(self, robot, mode)
+
+
+class NedynItselfInstance(Instance):
+    def _gravity(self, q):
+        return nedyn.gravity(self.robot, q) * (1 + self.engine.wrong_by)
+
+    def _inverse_dynamics(self, q, qd, qdd):
+        return nedyn.ne(self.robot, q, qd, qdd)
+
+
+def engine_class(**options):
+    """NedynItselfEngine with fixed options, as a registrable class."""
+    return type("Configured", (NedynItselfEngine,), {"__init__": lambda self: NedynItselfEngine.__init__(self, **options)})
+
+
+@pytest.fixture
+def registered():
+    def register(**options):
+        reference.register("selfcheck", engine_class(**options))
+    yield register
+    reference.unregister("selfcheck")
+
+
+def check_json(tmp_path, capsys, *argv) -> tuple:
+    out = tmp_path / "check.json"
+    status = main(["check", *argv, "--samples", "2", "--json", str(out)])
+    capsys.readouterr()
+    return status, json.loads(out.read_text())
+
+
+def test_an_extra_engine_is_one_registry_entry(tmp_path, capsys, registered):
+    registered()
+    assert "selfcheck" in reference.names()
+    status, doc = check_json(tmp_path, capsys, "ur5", "--engines", "selfcheck,pinocchio")
+    assert status == 0
+    mine = {r["quantity"]: r for r in doc["records"] if r["engine"] == "selfcheck"}
+    assert set(mine) == set(QUANTITIES)                       # every quantity, answered or not
+    assert mine["gravity"]["status"] == "agree" and mine["gravity"]["max_rel_err"] == 0.0
+    assert mine["mass_matrix"]["status"] == "unsupported" and mine["mass_matrix"]["cause"] == \
+        "selfcheck has no mass matrix"
+    assert doc["versions"]["selfcheck"] == np.__version__     # from its declared package
+
+
+def test_an_extra_engine_that_disagrees_is_outvoted_and_diagnosed(tmp_path, capsys, registered):
+    registered(wrong_by=1e-6)
+    status, doc = check_json(tmp_path, capsys, "ur5", "--engines", "selfcheck,pinocchio")
+    record = next(r for r in doc["records"] if r["engine"] == "selfcheck" and r["quantity"] == "gravity")
+    # a canonical disagreement is about algorithms: Pinocchio (both modes) agrees with nedyn
+    assert status == 0 and record["status"] == "engine-outlier" and record["cause"] == "unexplained"
+    assert record["evidence"]["witnesses agreeing with nedyn"] == ["pinocchio canonical", "pinocchio native"]
+
+
+@pytest.mark.parametrize("fault,reason", [
+    ("crash", "the selfcheck process died (SIGSEGV) while checking ur5"),
+    ("hang", "the selfcheck process did not finish within 3 s on ur5"),
+])
+def test_an_engine_that_crashes_or_hangs_costs_only_its_records(tmp_path, capsys, registered, fault, reason):
+    registered(fault=fault)
+    status, doc = check_json(tmp_path, capsys, "ur5", "planar2r", "--timeout", "3",
+                             "--engines", "selfcheck,pinocchio")
+    assert status == 0
+    broken = [r for r in doc["records"] if r["engine"] == "selfcheck"]
+    assert len(broken) == 2 * len(QUANTITIES)                 # both models, every quantity
+    assert all(r["status"] == "unsupported" and r["cause"] == reason.replace("ur5", r["model"])
+               for r in broken)
+    others = [r for r in doc["records"] if r["model"] == "ur5" and r["engine"] == "pinocchio" and r["mode"] == "native"]
+    assert {r["status"] for r in others} == {"agree"}         # the run went on
+
+
+def test_an_unknown_engine_is_refused_with_the_registered_names(capsys, registered):
+    registered()
+    assert main(["check", "ur5", "--engines", "bullet"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown engine 'bullet'" in err and "selfcheck" in err
