@@ -115,6 +115,19 @@ def _load(a, i):
     return (a[i, 0], a[i, 1], a[i, 2])
 
 
+@jitable
+def _matrix(m, i, k):
+    """m[i, k], a 3x3 matrix of an (n, K, 3, 3) array, as three row 3-vectors."""
+    return ((m[i, k, 0, 0], m[i, k, 0, 1], m[i, k, 0, 2]), (m[i, k, 1, 0], m[i, k, 1, 1], m[i, k, 1, 2]),
+            (m[i, k, 2, 0], m[i, k, 2, 1], m[i, k, 2, 2]))
+
+
+@jitable
+def _store(a, i, v):
+    """Set row i of an (n, 3) array to the 3-vector v."""
+    a[i, 0], a[i, 1], a[i, 2] = v[0], v[1], v[2]
+
+
 if COMPILED:
     @compiled(v3, drives, ne_steps)
     def _over_states(parent, prismatic, matrices, vectors, mass, joint_offset, a_base, drive,
@@ -134,12 +147,15 @@ if COMPILED:
                     w_p, wr_p, wd_p, a_p = zero, zero, zero, base
                 else:
                     w_p, wr_p, wd_p, a_p = _load(w, p), _load(wr, p), _load(wd, p), _load(a, p)
-                R, V = matrices[i], vectors[i]
+                R, V = _matrix(matrices, i, 0), vectors[i]
                 w_i, wr_i, wd_i, a_i, r_i, c, s = ne_steps.forward_step(
-                    prismatic[i], R[0], _load(V, 0), _load(V, 1), _load(V, 2), Q[k, i] + joint_offset[i], QD[k, i], QDD[k, i],
+                    prismatic[i], R, _load(V, 0), _load(V, 1), _load(V, 2), Q[k, i] + joint_offset[i], QD[k, i], QDD[k, i],
                     QDR[k, i], plain, w_p, wr_p, wd_p, a_p)
-                for j in range(3):
-                    w[i, j], wr[i, j], wd[i, j], a[i, j], r[i, j] = w_i[j], wr_i[j], wd_i[j], a_i[j], r_i[j]
+                _store(w, i, w_i)
+                _store(wr, i, wr_i)
+                _store(wd, i, wd_i)
+                _store(a, i, a_i)
+                _store(r, i, r_i)
                 cs[i, 0], cs[i, 1] = c, s
             # backward pass: forces and moments, leaves to base
             f_children[:, :] = 0.0
@@ -147,18 +163,17 @@ if COMPILED:
             if wrench_body >= 0:
                 f_w, mu_w = ne_steps.wrench_in_body(T_body_frame, (T_body_frame[0, 3], T_body_frame[1, 3], T_body_frame[2, 3]),
                                                     (W[k, 0], W[k, 1], W[k, 2]), (W[k, 3], W[k, 4], W[k, 5]))
-                for j in range(3):
-                    f_children[wrench_body, j], mu_children[wrench_body, j] = f_w[j], mu_w[j]
+                _store(f_children, wrench_body, f_w)
+                _store(mu_children, wrench_body, mu_w)
             for i in range(n - 1, -1, -1):
-                R, V = matrices[i], vectors[i]
-                u, f, mu = ne_steps.body_force(prismatic[i], _load(V, 1), mass[i], _load(V, 3), R[1], plain, _load(w, i),
+                R, I, V = _matrix(matrices, i, 0), _matrix(matrices, i, 1), vectors[i]
+                u, f, mu = ne_steps.body_force(prismatic[i], _load(V, 1), mass[i], _load(V, 3), I, plain, _load(w, i),
                                                _load(wr, i), _load(wd, i), _load(a, i), _load(f_children, i),
                                                _load(mu_children, i))
                 out[k, i] = drives.joint_force(u, QD[k, i], QDD[k, i], drive[0, i], drive[1, i], drive[2, i],
                                                drive[3, i])
                 p = parent[i]
                 if p >= 0:
-                    f_p, mu_p = ne_steps.to_parent(prismatic[i], R[0], _load(V, 1), cs[i, 0], cs[i, 1], _load(r, i), f, mu)
-                    for j in range(3):
-                        f_children[p, j] += f_p[j]
-                        mu_children[p, j] += mu_p[j]
+                    f_p, mu_p = ne_steps.to_parent(prismatic[i], R, _load(V, 1), cs[i, 0], cs[i, 1], _load(r, i), f, mu)
+                    _store(f_children, p, v3.add(_load(f_children, p), f_p))
+                    _store(mu_children, p, v3.add(_load(mu_children, p), mu_p))

@@ -65,13 +65,15 @@ def matvec(m, v):
 
 
 @jitable
+def transpose(m):
+    """m^T for a constant 3x3 matrix m, as row tuples."""
+    return ((m[0][0], m[1][0], m[2][0]), (m[0][1], m[1][1], m[2][1]), (m[0][2], m[1][2], m[2][2]))
+
+
+@jitable
 def matTvec(m, v):
     """m^T v for a constant 3x3 matrix m."""
-    return (
-        m[0][0] * v[0] + m[1][0] * v[1] + m[2][0] * v[2],
-        m[0][1] * v[0] + m[1][1] * v[1] + m[2][1] * v[2],
-        m[0][2] * v[0] + m[1][2] * v[1] + m[2][2] * v[2],
-    )
+    return matvec(transpose(m), v)
 
 
 @jitable

@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from nedyn.quantities import QUANTITIES
+
 from .base import Engine, Instance, Unsupported
 from .urdf_text import robot_urdf_path
 
@@ -34,8 +36,7 @@ class PinocchioEngine(Engine):
     name = "pinocchio"
     package = "pin"
     preload = ("pinocchio",)
-    quantities = frozenset({"inverse_dynamics", "gravity", "coriolis", "mass_matrix", "momentum",
-                            "forward_dynamics", "coriolis_matrix"})
+    quantities = frozenset(QUANTITIES)          # every one
     budget = 1e-12
     budget_reason = "double precision and the same recursive algorithms (RNEA, CRBA, ABA)"
     compared_with = "without_friction"

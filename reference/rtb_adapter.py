@@ -28,6 +28,8 @@ import numpy as np
 
 from nedyn.dh import DHTable
 
+from nedyn.quantities import QUANTITIES
+
 from .base import DYNAMICS, PARSING, Engine, Instance, Unsupported
 
 
@@ -63,8 +65,7 @@ class RtbEngine(Engine):
     preload = ("roboticstoolbox", "spatialmath")
     modes = ("native",)
     witnesses = {"native": frozenset({PARSING, DYNAMICS})}     # it reads the DH file itself
-    quantities = frozenset({"inverse_dynamics", "gravity", "coriolis", "mass_matrix", "momentum",
-                            "forward_dynamics", "coriolis_matrix"})
+    quantities = frozenset(QUANTITIES)          # every one
     budget = 1e-12
     budget_reason = "double precision and the same recursion (Corke's rne) on the same numbers"
     compared_with = "robot"

@@ -6,7 +6,7 @@ import os
 import pytest
 
 import nedyn
-from bad_files import ALL_BAD
+from bad_files import ALL_BAD, WRONG_PATHS, assert_refused_in_one_line, wrong_path
 from nedyn.cli import main
 from reference.check.output import write_atomically
 
@@ -15,20 +15,12 @@ from reference.check.output import write_atomically
 def test_bad_file_exits_2_with_one_line(tmp_path, capsys, text, suffix):
     path = tmp_path / f"robot{suffix}"
     path.write_text(text)
-    with pytest.raises(nedyn.ModelError):
-        nedyn.load(path)
-    assert main(["check", str(path)]) == 2
-    captured = capsys.readouterr()
-    assert captured.out == "" and captured.err.count("\n") == 1
-    assert captured.err.startswith(f"nedyn: error: {path}") and "Traceback" not in captured.err
+    assert_refused_in_one_line("check", path, capsys)
 
 
-@pytest.mark.parametrize("target,message", [("absent.urdf", "no such file"), ("folder.urdf", "is a directory"),
-                                            ("robot.yaml", "unknown file type")])
-def test_missing_or_wrong_paths_exit_2(tmp_path, capsys, target, message):
-    (tmp_path / "folder.urdf").mkdir()
-    (tmp_path / "robot.yaml").write_text("x: 1")
-    assert main(["check", str(tmp_path / target)]) == 2
+@pytest.mark.parametrize("name,message", WRONG_PATHS)
+def test_missing_or_wrong_paths_exit_2(tmp_path, capsys, name, message):
+    assert main(["check", str(wrong_path(tmp_path, name))]) == 2
     assert message in capsys.readouterr().err
 
 

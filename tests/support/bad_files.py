@@ -166,3 +166,30 @@ BAD_URDFS = [
 ALL_BAD = ([(f"dh: {c[0]}", c[1], ".toml") for c in BAD_FILES] + [(f"urdf: {c[0]}", c[1], ".urdf") for c in BAD_URDFS]
          + [("urdf: no link", '<robot name="x"/>', ".urdf"),
             ("dh: no joint", 'name = "x"\nconvention = "standard"\njoints = []\n', ".toml")])
+
+
+def assert_refused_in_one_line(command: str, path, capsys) -> None:
+    """`nedyn COMMAND PATH` on a file nedyn.load refuses: exit status 2, nothing on stdout,
+    one line on stderr that starts with the file, no traceback."""
+    import pytest
+
+    import nedyn
+    from nedyn.cli import main
+
+    with pytest.raises(nedyn.ModelError):
+        nedyn.load(path)
+    assert main([command, str(path)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1
+    assert captured.err.startswith(f"nedyn: error: {path}") and "Traceback" not in captured.err
+
+
+#: paths that are no robot file, and what the message says: (name, fragment)
+WRONG_PATHS = [("absent.urdf", "no such file"), ("folder.urdf", "is a directory"), ("robot.yaml", "unknown file type")]
+
+
+def wrong_path(folder, name: str):
+    """One of WRONG_PATHS, made in folder."""
+    (folder / "folder.urdf").mkdir(exist_ok=True)
+    (folder / "robot.yaml").write_text("x: 1")
+    return folder / name

@@ -116,17 +116,23 @@ def _pose(xyz, rpy) -> np.ndarray:
 
 
 def _motion(joint: TreeJoint, q) -> np.ndarray:
-    """4x4 motion of a joint by q (any shape, real or complex): shape q.shape + (4, 4)."""
+    """4x4 motion of a joint by q (any shape, real or complex): shape q.shape + (4, 4).
+
+    The rotation is built from the unit quaternion (cos q/2, sin q/2 u), not from nedyn's
+    Rodrigues formula, so that the two are independent."""
     u = np.array(joint.axis)
-    T = np.zeros(np.shape(q) + (4, 4), dtype=np.result_type(q, float))
+    q = np.asarray(q)
+    T = np.zeros(q.shape + (4, 4), dtype=np.result_type(q, float))
     T[..., 3, 3] = 1
     if joint.type == "prismatic":
         T[..., :3, :3] = np.eye(3)
-        T[..., :3, 3] = np.asarray(q)[..., None] * u
+        T[..., :3, 3] = q[..., None] * u
         return T
-    c, s = np.cos(q)[..., None, None], np.sin(q)[..., None, None]
-    ux = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
-    T[..., :3, :3] = c * np.eye(3) + s * ux + (1 - c) * np.outer(u, u)
+    w, (x, y, z) = np.cos(q / 2), [np.sin(q / 2) * k for k in u]
+    T[..., :3, :3] = np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1)], -2)
     return T
 
 
