@@ -14,7 +14,7 @@ from types import MappingProxyType
 import numpy as np
 
 from .dh import CONVENTIONS, DHJoint, DHTable
-from .errors import ModelError
+from .errors import ModelError, where
 from .inertia_tensor import inertia_problem
 from .robot import JOINT_TYPES, REVOLUTE, ROTATION_TOL, check_rigid_transform
 
@@ -32,12 +32,7 @@ class _Where:
         self.path, self.joint = path, joint
 
     def error(self, key: str | None, problem: str) -> ModelError:
-        parts = [self.path]
-        if self.joint:
-            parts.append(self.joint)
-        if key:
-            parts.append(f"key {key!r}")
-        return ModelError(": ".join(parts + [problem]))
+        return ModelError(f"{where(self.path, self.joint, key=key)}: {problem}")
 
     def number(self, table: dict, key: str, default=None, *, minimum=None) -> float:
         if key not in table:

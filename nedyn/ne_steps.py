@@ -1,7 +1,8 @@
 """The body steps of De Luca's Newton-Euler routine, written once.
 
-This is the numeric NE of the lecture (seeds/001, seeds/003) for a tree (parent index
-per body) in moving body frames, revolute and prismatic joints about any axis. Each
+This is the numeric NE of De Luca's lecture ("Dynamic model of robots: Newton-Euler
+approach") for a tree (parent index per body) in moving body frames, revolute and
+prismatic joints about any axis. Each
 step works on 3-vectors of ``nedyn.vec3`` and is driven two ways by
 ``nedyn.newton_euler``: with numpy arrays over a batch of states, and compiled by numba
 for a loop over states (the same source, so the same operations in the same order).

@@ -1,6 +1,6 @@
 """The Robot: an immutable record of arrays describing a fixed-base kinematic tree.
 
-Conventions (the same for DH tables and, later, URDF files):
+Conventions (the same for DH tables and URDF files):
 
 - Bodies are numbered 0..n-1 in topological order; ``parent[i] < i``, and
   ``parent[i] == -1`` means body i hangs from the base. Each body carries exactly

@@ -21,7 +21,7 @@ from lxml import etree
 from yourdfpy import Link
 from yourdfpy import URDF as _YourdfpyURDF
 
-from .errors import ModelError
+from .errors import ModelError, element, where
 
 INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
@@ -41,14 +41,11 @@ class URDFDescription:
 
     def where(self, kind: str, name: str) -> str:
         """'file: joint 'x' (line N)', the prefix of error messages."""
-        line = self.lines.get((kind, name))
-        return f"{self.path}: {kind} {name!r}" + (f" (line {line})" if line else "")
+        return where(self.path, element(kind, name), self.lines.get((kind, name)))
 
 
 def _where(path: str, el, kind: str) -> str:
-    name = el.get("name")
-    label = f"{kind} {name!r}" if name is not None else f"<{kind}>"
-    return f"{path}: {label} (line {el.sourceline})"
+    return where(path, element(kind, el.get("name")), el.sourceline)
 
 
 def _check_numbers(where: str, el, attr: str, count: int, required: bool = False) -> None:

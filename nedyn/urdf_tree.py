@@ -162,10 +162,10 @@ def robot_from_urdf(desc: URDFDescription, source: str = "") -> Robot:
     if no_inertial:
         lint.append("moving links without <inertial>, loaded with zero mass (PyBullet gives each 1 kg, "
                     f"MuJoCo a mass from its collision geometry): {', '.join(no_inertial)}")
-    return _make_robot(desc, tree, bodies, frames, lint, source)
+    return _make_robot(desc, bodies, frames, lint, source)
 
 
-def _make_robot(desc, tree, bodies, frames, lint, source) -> Robot:
+def _make_robot(desc, bodies, frames, lint, source) -> Robot:
     names = [b["joint"].name for b in bodies]
     mimic = {}
     for b in bodies:

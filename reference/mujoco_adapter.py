@@ -1,6 +1,6 @@
 """MuJoCo (``pip install mujoco``) as a reference engine.
 
-Traps handled (../shared/engines.md):
+Traps handled (each with a test in tests/engines/test_engine_traps.py that fails without it):
 
 - native: ``MjModel.from_xml_string`` of the URDF with <visual> and <collision>
   stripped: collision meshes would have to exist on disk (``package://`` is not

@@ -1,6 +1,6 @@
 """Pinocchio (``pip install pin``) as a reference engine.
 
-Traps handled (../shared/engines.md):
+Traps handled (each with a test in tests/engines/test_engine_traps.py that fails without it):
 
 - ``buildModelFromUrdf`` gives a fixed base and fuses fixed joints, as nedyn does.
 - A continuous joint has nq = 2, (cos q, sin q): the adapter builds q from angles.

@@ -1,6 +1,6 @@
 """PyBullet (``pip install pybullet``) as a reference engine.
 
-Traps handled (../shared/engines.md):
+Traps handled (each with a test in tests/engines/test_engine_traps.py that fails without it):
 
 - Every instance has its own physics client (``connect(DIRECT)`` ... ``disconnect``):
   the inverse-dynamics tree is cached per body, and a new body can reuse an old id

@@ -8,7 +8,7 @@ engines can only be fed nedyn's own interpretation. A robot built in code from a
 DHTable (no file) is read from that table instead, which is then no independent
 reading.
 
-Traps handled (../shared/engines.md):
+Traps handled (each with a test in tests/engines/test_engine_traps.py that fails without it):
 
 - ``rne`` includes the motor inertia G^2 Jm and friction G^2 B qd + |G| Tc (Tc[0]
   for qd > 0), exactly as nedyn: answers are compared with the robot itself. A robot

@@ -1,6 +1,6 @@
 """Who is out of line, and why: statuses by the votes of the witnesses, causes by ablation.
 
-Witnesses are not all independent (design.md): a canonical build shares nedyn's
+Witnesses are not all independent: a canonical build shares nedyn's
 reading of the file, so it confirms nedyn's algorithms but never its parsing. Each
 engine declares what each of its modes witnesses (``Engine.witnesses``): native loads,
 the toolbox's own reading of a DH table and published figures witness the parsing too.

@@ -1,5 +1,6 @@
-"""Each trap of ../shared/engines.md, with a test that fails if the adapter's handling
-of it is removed. Test ids name the engine and the trap."""
+"""Each known trap of the reference engines (listed in each adapter's docstring), with a
+test that fails if the adapter's handling of it is removed. Test ids name the engine and
+the trap."""
 
 import dataclasses
 

@@ -9,7 +9,6 @@ import sys
 import pytest
 
 import nedyn
-from nedyn.cli import main
 
 FAST = ["--engines", "pinocchio,rtb,published", "--samples", "2"]
 

@@ -5,7 +5,6 @@ import os
 
 import pytest
 
-import nedyn
 from bad_files import ALL_BAD, WRONG_PATHS, assert_refused_in_one_line, wrong_path
 from nedyn.cli import main
 from reference.check.output import write_atomically

@@ -1,6 +1,6 @@
 """Named error budgets for the tests, each with the reason for its size.
 
-An error is |a - b| / max(1, |b|_inf), as in design.md.
+An error is |a - b| / max(1, |b|_inf), as in the harness (reference/check/compare.py).
 """
 
 import numpy as np
