@@ -155,7 +155,7 @@ def _records_of(outcome, task) -> list:
     return _unsupported(case.label, registry.engine(engine_name), modes, reason)
 
 
-def _preload(engines: tuple) -> None:
+def _preload(engines: tuple, cases: list) -> None:
     """Import the engines once, before the processes fork: each process then starts in
     milliseconds (its engine state, made after the fork, is still its own)."""
     for name in engines:
@@ -164,8 +164,9 @@ def _preload(engines: tuple) -> None:
                 importlib.import_module(module)
             except ImportError:          # the engine's own load says so, as Unsupported
                 pass
-    robot = nedyn.load("planar2r")       # and nedyn's compiled kernel, once
-    nedyn.ne(robot, np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)))
+    for case in cases[:1]:               # and nedyn's compiled driver, once
+        zero = np.zeros((1, case.robot.n))
+        nedyn.ne(case.robot, zero, zero, zero)
 
 
 def run(cases: list, engines: tuple | None = None, modes: tuple = ("native", "canonical"), jobs: int = 1,
@@ -179,7 +180,7 @@ def run(cases: list, engines: tuple | None = None, modes: tuple = ("native", "ca
     """
     engines = registry.names() if engines is None else tuple(engines)
     tasks = [(case, e, tuple(modes)) for case in cases for e in engines]
-    _preload(engines)
+    _preload(engines, cases)
     count = [0]
 
     def done(k):

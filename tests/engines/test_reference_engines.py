@@ -9,6 +9,7 @@ import findings
 import nedyn
 import reference
 from nedyn.catalogue import catalogue
+from reference.published import figures
 
 ENGINE_MODES = [(name, mode) for name in reference.names() for mode in reference.engine(name).modes]
 
@@ -27,12 +28,13 @@ def _states(robot, seed=7, batch=5):
 def test_every_engine_answers_or_says_why_on_every_model():
     """Each engine in each mode either answers (inverse dynamics at a state) or raises
     Unsupported with a reason: never another exception. The table goes to the figures."""
-    table, counts = [], {}
+    table, counts, loaded = [], {}, []
     for name in catalogue():
         try:
             robot = nedyn.load(name)
         except nedyn.ModelError:
-            continue              # refused by nedyn itself (tests/test_urdf_catalogue.py)
+            continue              # refused by nedyn itself (tests/library/test_urdf_catalogue.py)
+        loaded.append(robot)
         row = []
         for engine_name, mode in ENGINE_MODES:
             engine = reference.engine(engine_name)
@@ -55,9 +57,11 @@ def test_every_engine_answers_or_says_why_on_every_model():
     findings.LINES.append("engines on every model (x answers, - Unsupported with a reason):")
     findings.LINES.extend([header] + table)
     findings.LINES.append("  answers: " + ", ".join(f"{e} {m} {k}" for (e, m), k in counts.items()))
-    assert counts["pinocchio", "native"] == 66          # every URDF nedyn loads
-    assert counts["rtb", "native"] == 4                 # every built-in DH model
-    assert counts["published", "native"] == 2           # puma560, planar2r
+    urdfs = [r for r in loaded if str(r.path).endswith(".urdf")]
+    with_figures = [r for r in loaded if figures(r.name)]
+    assert counts["pinocchio", "native"] == len(urdfs)                        # every URDF nedyn loads
+    assert counts["rtb", "native"] == len(nedyn.builtin_models())             # every built-in DH model
+    assert counts["published", "native"] == len(with_figures) >= 2            # puma560, planar2r
 
 
 @pytest.mark.parametrize("engine_name,mode", ENGINE_MODES, ids=[f"{e}-{m}" for e, m in ENGINE_MODES])

@@ -9,6 +9,7 @@ import sys
 import pytest
 
 import nedyn
+from nedyn.cli import main
 
 FAST = ["--engines", "pinocchio,rtb,published", "--samples", "2"]
 
@@ -159,3 +160,25 @@ def test_the_report_is_rebuilt_from_the_json_alone(tmp_path):
     assert sorted(p.name for p in first.iterdir()) == sorted(p.name for p in again.iterdir())
     for page in first.glob("*.html"):
         assert (again / page.name).read_text().replace(str(again), str(first)) == page.read_text(), page.name
+
+
+def test_a_check_reads_each_model_once(tmp_path, monkeypatch, capsys):
+    """The cases are built once and handed on: neither the engine processes, nor the verdict,
+    nor the report read a model again."""
+    import nedyn.loading
+    from reference.check import cases
+
+    calls = tmp_path / "loads.txt"
+    real = nedyn.loading.load
+
+    def counted(spec):
+        with open(calls, "a") as f:          # the forked engine processes append here too
+            f.write(f"{spec}\n")
+        return real(spec)
+
+    monkeypatch.setattr(cases.nedyn, "load", counted)
+    monkeypatch.setattr(nedyn, "load", counted)
+    status = main(["check", "ur5", "planar2r", *FAST, "--report", str(tmp_path / "report")])
+    capsys.readouterr()
+    assert status == 0
+    assert sorted(calls.read_text().split()) == ["planar2r", "ur5"]
