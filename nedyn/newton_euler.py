@@ -147,10 +147,10 @@ if COMPILED:
                     w_p, wr_p, wd_p, a_p = zero, zero, zero, base
                 else:
                     w_p, wr_p, wd_p, a_p = _load(w, p), _load(wr, p), _load(wd, p), _load(a, p)
-                R, V = _matrix(matrices, i, 0), vectors[i]
+                V = vectors[i]          # p_parent_joint, axis, axis_in_parent, com
                 w_i, wr_i, wd_i, a_i, r_i, c, s = ne_steps.forward_step(
-                    prismatic[i], R, _load(V, 0), _load(V, 1), _load(V, 2), Q[k, i] + joint_offset[i], QD[k, i], QDD[k, i],
-                    QDR[k, i], plain, w_p, wr_p, wd_p, a_p)
+                    prismatic[i], _matrix(matrices, i, 0), _load(V, 0), _load(V, 1), _load(V, 2),
+                    Q[k, i] + joint_offset[i], QD[k, i], QDD[k, i], QDR[k, i], plain, w_p, wr_p, wd_p, a_p)
                 _store(w, i, w_i)
                 _store(wr, i, wr_i)
                 _store(wd, i, wd_i)
@@ -160,20 +160,22 @@ if COMPILED:
             # backward pass: forces and moments, leaves to base
             f_children[:, :] = 0.0
             mu_children[:, :] = 0.0
-            if wrench_body >= 0:
-                f_w, mu_w = ne_steps.wrench_in_body(T_body_frame, (T_body_frame[0, 3], T_body_frame[1, 3], T_body_frame[2, 3]),
-                                                    (W[k, 0], W[k, 1], W[k, 2]), (W[k, 3], W[k, 4], W[k, 5]))
+            if wrench_body >= 0:    # T_body_frame is 4x4: its top-left 3x3 block is the rotation
+                f_w, mu_w = ne_steps.wrench_in_body(
+                    T_body_frame, (T_body_frame[0, 3], T_body_frame[1, 3], T_body_frame[2, 3]),
+                    (W[k, 0], W[k, 1], W[k, 2]), (W[k, 3], W[k, 4], W[k, 5]))
                 _store(f_children, wrench_body, f_w)
                 _store(mu_children, wrench_body, mu_w)
             for i in range(n - 1, -1, -1):
-                R, I, V = _matrix(matrices, i, 0), _matrix(matrices, i, 1), vectors[i]
-                u, f, mu = ne_steps.body_force(prismatic[i], _load(V, 1), mass[i], _load(V, 3), I, plain, _load(w, i),
-                                               _load(wr, i), _load(wd, i), _load(a, i), _load(f_children, i),
-                                               _load(mu_children, i))
+                V, axis = vectors[i], _load(vectors[i], 1)
+                u, f, mu = ne_steps.body_force(prismatic[i], axis, mass[i], _load(V, 3), _matrix(matrices, i, 1), plain,
+                                               _load(w, i), _load(wr, i), _load(wd, i), _load(a, i),
+                                               _load(f_children, i), _load(mu_children, i))
                 out[k, i] = drives.joint_force(u, QD[k, i], QDD[k, i], drive[0, i], drive[1, i], drive[2, i],
                                                drive[3, i])
                 p = parent[i]
                 if p >= 0:
-                    f_p, mu_p = ne_steps.to_parent(prismatic[i], R, _load(V, 1), cs[i, 0], cs[i, 1], _load(r, i), f, mu)
+                    f_p, mu_p = ne_steps.to_parent(prismatic[i], _matrix(matrices, i, 0), axis, cs[i, 0], cs[i, 1],
+                                                   _load(r, i), f, mu)
                     _store(f_children, p, v3.add(_load(f_children, p), f_p))
                     _store(mu_children, p, v3.add(_load(mu_children, p), mu_p))
