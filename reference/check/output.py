@@ -15,7 +15,7 @@ import nedyn
 from nedyn.catalogue import ERD
 
 from .. import registry
-from .compare import Record
+from .compare import IDENTITY_ENGINE, Record
 
 # how bad a status is, for baselines: a status that moves right is a regression
 SEVERITY = {"agree": 0, "unsupported": 1, "engine-outlier": 2, "nedyn-fails": 3}
@@ -125,7 +125,7 @@ def summary(results) -> str:
                      f"{r.worst_state}, joint {r.worst_joint}; cause: {r.cause}")
     if len(findings) > 20:
         lines.append(f"  ... and {len(findings) - 20} more (see --json or --report)")
-    worst = max((r for r in records if r.max_rel_err is not None and r.engine != "nedyn"),
+    worst = max((r for r in records if r.max_rel_err is not None and r.engine != IDENTITY_ENGINE),
                 key=lambda r: r.max_rel_err / r.budget, default=None)
     if worst is not None:
         lines.append(f"  closest to its budget: {worst.key} {worst.max_rel_err:.2e} (budget {worst.budget:.0e})")

@@ -171,7 +171,7 @@ def write_report(results, folder: str, command: list) -> str:
     os.makedirs(folder, exist_ok=True)
     versions = output.versions()
     records = output.records_of(results)
-    columns = sorted({(r.engine, r.mode) for r in records if r.engine != "nedyn"},
+    columns = sorted({(r.engine, r.mode) for r in records if r.engine != IDENTITY_ENGINE},
                      key=lambda c: (c[0], c[1] != "native"))
     page = {r.model: f"model-{_slug(r.model)}.html" for r in results}
     matrix = {res.model: {c: _matrix_cell([r for r in res.records if (r.engine, r.mode) == c]) for c in columns}
