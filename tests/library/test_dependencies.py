@@ -1,0 +1,43 @@
+"""Dependencies point down: the library imports nothing of the harness (reference/), and
+needs none of the engines; the harness reaches nedyn's command line as a plugin."""
+
+import ast
+import importlib.metadata
+import pathlib
+import subprocess
+import sys
+
+import nedyn
+
+LIBRARY = pathlib.Path(nedyn.__file__).parent
+
+
+def imported_modules(path: pathlib.Path) -> set:
+    tree = ast.parse(path.read_text())
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module)
+    return names
+
+
+def test_no_library_module_imports_the_harness_or_an_engine():
+    forbidden = {"reference", "pinocchio", "mujoco", "pybullet", "roboticstoolbox"}
+    for path in sorted(LIBRARY.glob("*.py")):
+        found = {name.split(".")[0] for name in imported_modules(path)} & forbidden
+        assert not found, f"{path.name} imports {sorted(found)}"
+
+
+def test_the_library_runs_without_the_harness_loaded():
+    code = ("import sys, numpy as np, nedyn; r = nedyn.load('puma560'); nedyn.ne(r, np.zeros(6), np.zeros(6), "
+            "np.zeros(6)); nedyn.inertia(r, np.zeros(6)); nedyn.load('ur5'); "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('reference', 'pinocchio', 'mujoco')))")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert run.stdout.strip() == "[]"
+
+
+def test_check_and_report_are_plugins_of_the_command_line():
+    entries = {e.name: e.value for e in importlib.metadata.entry_points(group="nedyn.commands")}
+    assert entries == {"check": "reference.check.cli:check_command", "report": "reference.check.cli:report_command"}
