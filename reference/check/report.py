@@ -100,7 +100,9 @@ def _figures(result, folder: str, stem: str) -> list:
         save(fig, "worst-state", "The worst state, as a stick figure of the joint origins")
 
     q0 = np.zeros(robot.n)
-    q1 = np.array(next(iter(robot.poses.values()))) if robot.poses else states.q[len(robot.poses) * 2]
+    # the first named pose away from zero (a motion to qz = 0 would show nothing), else a sampled state
+    target = next((name for name, q in robot.poses.items() if np.any(q != q0)), None)
+    q1 = np.array(robot.poses[target]) if target else states.q[len(robot.poses) * 2]
     t = np.linspace(0, 1.0, 101)
     q, qd, qdd = nedyn.trajectory.quintic(q0, q1, 1.0, t)
     parts = nedyn.contributions(robot, q, qd, qdd)
@@ -115,7 +117,7 @@ def _figures(result, folder: str, stem: str) -> list:
         ax.set_xlabel("time (s)")
     axes[0][0].legend(fontsize=6)
     save(fig, "contributions", "Torque contributions along a 1 s quintic from zero to "
-         + (f"pose {next(iter(robot.poses))}" if robot.poses else "a sampled state")
+         + (f"pose {target}" if target else "a sampled state")
          + " (the joints with the largest torques)")
     return out
 
