@@ -55,6 +55,8 @@ class Engine:
     name = ""
     #: the distribution whose version is reported, or None (stored figures)
     package: str | None = None
+    #: modules the engine needs: one that cannot be imported is a broken installation
+    requires: tuple = ()
     #: modules imported before the harness forks its engine processes
     preload: tuple = ()
     modes = ("native", "canonical")
@@ -77,6 +79,21 @@ class Engine:
         """The installed version of the engine's package."""
         import importlib.metadata
         return importlib.metadata.version(self.package)
+
+    @classmethod
+    def import_problem(cls) -> str | None:
+        """Why the engine's modules cannot be imported ("ModuleNotFoundError: ..."), or None."""
+        import importlib
+
+        from .silence import silenced
+
+        for module in cls.requires:
+            try:
+                with silenced():            # PyBullet prints its build time on import
+                    importlib.import_module(module)
+            except Exception as e:          # a broken installation raises anything: OSError, ImportError, ...
+                return f"{type(e).__name__}: {e}"
+        return None
 
     def ablations(self, mode: str) -> list:
         """This engine's own suspected causes (Ablation) for a disagreement in mode."""

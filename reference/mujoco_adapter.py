@@ -66,6 +66,7 @@ class MujocoEngine(Engine):
     name = "mujoco"
     package = "mujoco"
     preload = ("mujoco",)
+    requires = ("mujoco",)
     quantities = frozenset({"inverse_dynamics", "gravity", "coriolis", "mass_matrix", "momentum",
                             "forward_dynamics"})
     budget = 1e-12

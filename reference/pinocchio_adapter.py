@@ -36,6 +36,7 @@ class PinocchioEngine(Engine):
     name = "pinocchio"
     package = "pin"
     preload = ("pinocchio",)
+    requires = ("pinocchio",)
     quantities = frozenset(QUANTITIES)          # every one
     budget = 1e-12
     budget_reason = "double precision and the same recursive algorithms (RNEA, CRBA, ABA)"

@@ -34,10 +34,7 @@ which tells whether a 1e-9 disagreement comes from it.
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
 import os
-import sys
 import tempfile
 
 import numpy as np
@@ -46,6 +43,7 @@ from lxml import etree
 from nedyn.inertia_tensor import triangle_inequality_problem
 
 from .base import Ablation, Engine, Instance, Unsupported
+from .silence import silenced
 from .urdf_text import from_robot, robot_urdf_path, stripped, to_text
 
 _ZERO_INERTIAL = ('<inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/>'
@@ -107,6 +105,7 @@ def _key(r: int, c: int) -> str:
 class PybulletEngine(Engine):
     name = "pybullet"
     package = "pybullet"
+    requires = ("pybullet",)
     quantities = frozenset({"inverse_dynamics", "gravity", "coriolis", "mass_matrix", "momentum"})
     budget = 1e-9
     budget_reason = "PyBullet diagonalises inertia tensors numerically (about 1e-10 seen)"
@@ -128,33 +127,12 @@ class PybulletEngine(Engine):
         return PybulletInstance(self, robot, mode, text)
 
 
-@contextlib.contextmanager
-def _silenced():
-    """PyBullet's C code prints its build time and warnings such as "axis of motion not
-    a unit axis" (for axes unit to 1e-16) on stdout and stderr: keep them off the
-    harness's output. Its errors still arrive, as exceptions."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    saved = {fd: os.dup(fd) for fd in (1, 2)}
-    try:
-        with open(os.devnull, "w") as null:
-            for fd in saved:
-                os.dup2(null.fileno(), fd)
-            yield
-    finally:
-        _LIBC.fflush(None)      # what C buffered goes to /dev/null, not to our output at exit
-        for fd, copy in saved.items():
-            os.dup2(copy, fd)
-            os.close(copy)
-
-
-_LIBC = ctypes.CDLL(None)
 
 
 class PybulletInstance(Instance):
     def __init__(self, engine, robot, mode, urdf_text: str):
         super().__init__(engine, robot, mode)
-        with _silenced():
+        with silenced():
             import pybullet
 
             self.p = pybullet
@@ -164,7 +142,7 @@ class PybulletInstance(Instance):
         with open(path, "w") as f:
             f.write(urdf_text)
         try:
-            with _silenced():
+            with silenced():
                 self.body = pybullet.loadURDF(path, useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
                                               physicsClientId=self.client)
         except pybullet.error as e:
@@ -200,7 +178,7 @@ class PybulletInstance(Instance):
 
     def _inverse_dynamics(self, q, qd, qdd):
         q_, qd_, qdd_ = self._lists(np.asarray(q) + self._offset, qd, qdd)
-        with _silenced():
+        with silenced():
             u = self.p.calculateInverseDynamics(self.body, q_, qd_, qdd_, physicsClientId=self.client)
         return np.asarray(u)[self._index]
 
@@ -212,7 +190,7 @@ class PybulletInstance(Instance):
 
     def _mass_matrix(self, q):
         (q_,) = self._lists(np.asarray(q) + self._offset)
-        with _silenced():
+        with silenced():
             M = np.asarray(self.p.calculateMassMatrix(self.body, q_, physicsClientId=self.client))
         return M[np.ix_(self._index, self._index)]
 

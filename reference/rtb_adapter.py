@@ -63,6 +63,7 @@ class RtbEngine(Engine):
     name = "rtb"
     package = "roboticstoolbox-python"
     preload = ("roboticstoolbox", "spatialmath")
+    requires = ("roboticstoolbox", "spatialmath")
     modes = ("native",)
     witnesses = {"native": frozenset({PARSING, DYNAMICS})}     # it reads the DH file itself
     quantities = frozenset(QUANTITIES)          # every one

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
+
 import nedyn
 from nedyn.catalogue import catalogue
 
@@ -30,8 +32,10 @@ class Case:
     def card(self) -> dict:
         """What the JSON and the report say of the model."""
         robot = self.robot
+        with np.errstate(over="ignore"):         # absurd masses sum to inf: say so, do not warn
+            mass = float(robot.mass.sum())
         return {"name": robot.name, "spec": self.spec, "joints": robot.n, "types": robot.joint_summary,
-                "shape": "chain" if robot.is_chain else "tree", "mass": float(robot.mass.sum()),
+                "shape": "chain" if robot.is_chain else "tree", "mass": mass,
                 "source": robot.source}
 
     @property

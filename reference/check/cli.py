@@ -74,6 +74,11 @@ def _validated(args) -> tuple:
     unknown = [e for e in engines if e not in names]
     if unknown:
         raise ValueError(f"--engines: unknown engine {unknown[0]!r} (engines: {', '.join(names)})")
+    for name in engines:        # an engine that cannot be imported is the installation's fault, not the model's
+        problem = registry.engine_class(name).import_problem()
+        if problem:
+            raise ValueError(f"engine {name!r} cannot be imported ({problem}): the installation is broken; "
+                             f"reinstall it (pip install -e \".[engines]\") or leave it out with --engines")
     if args.samples < 1 or args.jobs < 1:
         raise ValueError("--samples and --jobs must be at least 1")
     if not args.timeout > 0:

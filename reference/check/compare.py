@@ -46,7 +46,25 @@ class Record:
 
     @property
     def disagrees(self) -> bool:
-        return self.max_rel_err is not None and self.max_rel_err > self.budget
+        """Past the budget, or not a number: a NaN error is never an agreement."""
+        return self.max_rel_err is not None and not self.max_rel_err <= self.budget
+
+
+def _not_finite(record: "Record", who: str, values, s, joint_names) -> "Record":
+    """The record of a comparison in which nedyn's answer (who = "nedyn") or the engine's
+    (who = "engine") is not finite: never an agreement, and nothing to diagnose."""
+    finite = np.isfinite(np.asarray(values).reshape(len(s.labels), -1))
+    bad = np.flatnonzero(~finite.all(axis=1))
+    states = [s.labels[k] for k in bad]
+    n = len(joint_names)
+    column = int(np.flatnonzero(~finite[bad[0]])[0])
+    joint = joint_names[column] if finite.shape[1] == n else f"{joint_names[column // n]}, {joint_names[column % n]}"
+    side = "nedyn's" if who == "nedyn" else f"{record.engine}'s"
+    return dataclasses.replace(record, max_rel_err=float("nan"), max_abs_err=float("nan"), worst_state=states[0],
+                               worst_joint=joint,
+                               cause=f"{side} answer is not finite (nan or inf) at {len(states)} of "
+                                     f"{len(s.labels)} states, first at {states[0]}",
+                               evidence={"not finite": who, "explains": "engine" if who == "engine" else "nedyn"})
 
 
 def errors(answer: np.ndarray, reference: np.ndarray, s, joint_names) -> dict:
@@ -89,12 +107,18 @@ def _backward_error_record(record: Record, robot, qdd, s) -> Record:
     """Forward dynamics exists only where M(q) is positive definite: other states (a
     joint that moves no mass) are left out, and the record says how many."""
     M = nedyn.inertia(robot, s.q)
-    defined = np.array([np.linalg.eigvalsh(m).min() > 1e-12 * max(1.0, np.abs(m).max()) for m in M])
+    defined = np.array([np.all(np.isfinite(m)) and np.linalg.eigvalsh(m).min() > 1e-12 * max(1.0, np.abs(m).max())
+                        for m in M])
     if not defined.any():
         return dataclasses.replace(record, status="unsupported", cause="forward dynamics is undefined at every "
                                    "sampled state: M(q) is singular (a joint that moves no mass)")
     keep = np.flatnonzero(defined)
     subset = type(s)(tuple(s.labels[k] for k in keep), s.q[keep], s.qd[keep], s.qdd[keep], s.u[keep])
+    if not np.all(np.isfinite(qdd[keep])):
+        return _not_finite(record, "engine", qdd[keep], subset, robot.joint_names)
+    residual = nedyn.ne(robot, subset.q, subset.qd, qdd[keep])
+    if not np.all(np.isfinite(residual)):
+        return _not_finite(record, "nedyn", residual, subset, robot.joint_names)
     found = backward_errors(robot, qdd[keep], subset)
     evidence = None if defined.all() else {"states left out, M(q) singular": int((~defined).sum())}
     return dataclasses.replace(record, evidence=evidence, **found)
@@ -104,19 +128,29 @@ def compare(instance, quantity: str, s, model: str) -> Record:
     """The record of one quantity of one engine instance over the sampled states s."""
     record = Record(model, instance.engine.name, instance.mode, quantity, budget=instance.engine.budget,
                     compared_with=instance.engine.compared_with)
-    try:
-        s = instance.states_for(quantity, s)
-        theirs = instance.answer(quantity, s)
-    except Unsupported as e:
-        return dataclasses.replace(record, status="unsupported", cause=str(e))
-    if QUANTITIES[quantity].inverse_of == "inverse_dynamics":
-        return _backward_error_record(record, instance.compared_robot, theirs, s)
-    ours = QUANTITIES[quantity].evaluate(instance.compared_robot, **s._asdict())
-    return dataclasses.replace(record, **errors(theirs, ours, s, instance.robot.joint_names))
+    names = instance.robot.joint_names
+    with np.errstate(all="ignore"):         # a non-finite answer is reported below, not warned about
+        try:
+            s = instance.states_for(quantity, s)
+            theirs = instance.answer(quantity, s)
+        except Unsupported as e:
+            return dataclasses.replace(record, status="unsupported", cause=str(e))
+        if QUANTITIES[quantity].inverse_of == "inverse_dynamics":     # judged in nedyn's equations
+            return _backward_error_record(record, instance.compared_robot, theirs, s)
+        ours = QUANTITIES[quantity].evaluate(instance.compared_robot, **s._asdict())
+        for who, values in (("nedyn", ours), ("engine", theirs)):   # nedyn's first: no witness vouches for it
+            if not np.all(np.isfinite(values)):
+                return _not_finite(record, who, values, s, names)
+        return dataclasses.replace(record, **errors(theirs, ours, s, names))
 
 
 def self_checks(robot, s, model: str) -> list:
     """nedyn's own factorisation identities: S qd = c, and Mdot - 2S skew-symmetric."""
+    with np.errstate(all="ignore"):
+        return _self_checks(robot, s, model)
+
+
+def _self_checks(robot, s, model: str) -> list:
     S = nedyn.coriolis_matrix(robot, s.q, s.qd)
     c = nedyn.coriolis(robot, s.q, s.qd)
     Mdot = nedyn.inertia_derivative(robot, s.q, s.qd)
@@ -124,10 +158,14 @@ def self_checks(robot, s, model: str) -> list:
     out = []
     for quantity, ours, zero_or_ref in (("S_qd_equals_c", np.einsum("...ij,...j->...i", S, s.qd), c),
                                         ("Mdot_minus_2S_skew", K + np.swapaxes(K, -1, -2), np.zeros_like(K))):
+        record = Record(model, IDENTITY_ENGINE, IDENTITY_MODE, quantity, budget=IDENTITY_BUDGET,
+                        compared_with="robot")
+        if not (np.all(np.isfinite(ours)) and np.all(np.isfinite(zero_or_ref))):
+            out.append(_not_finite(record, "nedyn", ours + zero_or_ref, s, robot.joint_names))
+            continue
         found = errors(ours, zero_or_ref, s, robot.joint_names)
         if quantity == "Mdot_minus_2S_skew":   # relative to the size of Mdot
             scale = np.maximum(1.0, np.abs(Mdot).reshape(len(s.labels), -1).max(axis=1))
             found["max_rel_err"] = float((np.abs(ours).reshape(len(s.labels), -1).max(axis=1) / scale).max())
-        out.append(Record(model, IDENTITY_ENGINE, IDENTITY_MODE, quantity, budget=IDENTITY_BUDGET,
-                          compared_with="robot", **found))
+        out.append(dataclasses.replace(record, **found))
     return out

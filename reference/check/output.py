@@ -101,8 +101,7 @@ def regressions(results, baseline_text: str) -> list:
             continue
         if SEVERITY[r.status] > SEVERITY[before["status"]]:
             out.append(f"{r.key}: status {before['status']} -> {r.status}")
-        elif (r.max_rel_err is not None and r.max_rel_err > r.budget
-              and (before["max_rel_err"] is None or before["max_rel_err"] <= r.budget)):
+        elif (r.disagrees and (before["max_rel_err"] is None or before["max_rel_err"] <= r.budget)):
             out.append(f"{r.key}: error {before['max_rel_err']:.2e} -> {r.max_rel_err:.2e} "
                        f"(budget {r.budget:.0e})")
     return out
@@ -125,7 +124,8 @@ def summary(results) -> str:
                      f"{r.worst_state}, joint {r.worst_joint}; cause: {r.cause}")
     if len(findings) > 20:
         lines.append(f"  ... and {len(findings) - 20} more (see --json or --report)")
-    worst = max((r for r in records if r.max_rel_err is not None and r.engine != IDENTITY_ENGINE),
+    worst = max((r for r in records if r.max_rel_err is not None and np.isfinite(r.max_rel_err)
+                 and r.engine != IDENTITY_ENGINE),
                 key=lambda r: r.max_rel_err / r.budget, default=None)
     if worst is not None:
         lines.append(f"  closest to its budget: {worst.key} {worst.max_rel_err:.2e} (budget {worst.budget:.0e})")

@@ -68,7 +68,7 @@ def engine_records(case: Case, engine_name: str, modes: tuple) -> list:
             continue
         with instance:
             found = [compare(instance, q, case.states, case.label) for q in QUANTITIES]
-        records += [_diagnose(r, case) if r.disagrees else r for r in found]
+        records += [_diagnose(r, case) if r.disagrees and r.cause is None else r for r in found]
     return records
 
 

@@ -47,6 +47,9 @@ def decide(records: list) -> list:
         if r.status == "unsupported" or not r.disagrees:
             out.append(r)
             continue
+        if (r.evidence or {}).get("not finite") == "nedyn":     # no witness can vouch for a nan
+            out.append(dataclasses.replace(r, status="nedyn-fails"))
+            continue
         if _decisive(r):
             out.append(dataclasses.replace(r, status="nedyn-fails", cause=r.cause or f"nedyn disagrees with "
                                            f"the {r.engine} figures"))

@@ -182,3 +182,21 @@ def test_a_check_reads_each_model_once(tmp_path, monkeypatch, capsys):
     capsys.readouterr()
     assert status == 0
     assert sorted(calls.read_text().split()) == ["planar2r", "ur5"]
+
+
+def test_a_model_whose_answers_overflow_fails_instead_of_agreeing(tmp_path):
+    """Masses of 1e308 overflow every engine and nedyn: a nan error is never an agreement,
+    and a nan from nedyn fails the gate whatever the engines say."""
+    from robot_texts import BRANCHY
+
+    path = tmp_path / "huge.urdf"
+    path.write_text(BRANCHY.replace('<mass value="2.0"/>', '<mass value="1e308"/>'))
+    out = tmp_path / "huge.json"
+    run = run_check(str(path), "--samples", "2", "--json", str(out))
+    assert run.returncode == 1 and "RuntimeWarning" not in run.stderr
+    records = json.loads(out.read_text())["records"]
+    for r in records:
+        if r["max_rel_err"] is not None and r["max_rel_err"] != r["max_rel_err"]:        # nan
+            assert r["status"] in ("nedyn-fails", "engine-outlier") and "is not finite" in r["cause"], r
+    failed = [r for r in records if r["status"] == "nedyn-fails"]
+    assert any(r["cause"].startswith("nedyn's answer is not finite") for r in failed)

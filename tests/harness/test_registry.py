@@ -31,6 +31,8 @@ class NedynItselfEngine(Engine):
 
     def __init__(self, wrong_by: float = 0.0, fault: str | None = None):
         self.wrong_by, self.fault = wrong_by, fault
+        if fault == "nan":
+            self.wrong_by = float("nan")
 
     def _open(self, robot, mode):
         if self.fault == "crash":
@@ -113,3 +115,33 @@ def test_an_unknown_engine_is_refused_with_the_registered_names(capsys, register
     assert main(["check", "ur5", "--engines", "bullet"]) == 2
     err = capsys.readouterr().err
     assert "unknown engine 'bullet'" in err and "selfcheck" in err
+
+
+def test_a_nan_answer_of_an_engine_is_never_an_agreement(tmp_path, capsys, registered):
+    registered(fault="nan")
+    status, doc = check_json(tmp_path, capsys, "ur5", "--engines", "selfcheck,pinocchio")
+    record = next(r for r in doc["records"] if r["engine"] == "selfcheck" and r["quantity"] == "gravity")
+    assert record["status"] == "engine-outlier" and record["max_rel_err"] != record["max_rel_err"]   # nan
+    assert record["cause"].startswith("selfcheck's answer is not finite (nan or inf) at ")
+    assert status == 0                     # an engine's fault: nedyn is not blamed
+
+
+class BrokenEngine(NedynItselfEngine):
+    """An engine whose module cannot be imported (a broken installation)."""
+
+    name = "broken"
+    requires = ("nedyn_test_no_such_module",)
+
+
+def test_an_engine_that_cannot_be_imported_is_an_installation_error(capsys):
+    reference.register("broken", BrokenEngine)
+    try:
+        for argv in (["check", "ur5", "--engines", "broken,pinocchio"], ["check", "ur5"]):
+            assert main(argv) == 2
+            err = capsys.readouterr().err
+            assert err.count("\n") == 1 and "engine 'broken' cannot be imported (ModuleNotFoundError: No module " \
+                "named 'nedyn_test_no_such_module')" in err and "--engines" in err
+        assert main(["check", "ur5", "--engines", "pinocchio", "--samples", "2"]) == 0    # left out: fine
+        capsys.readouterr()
+    finally:
+        reference.unregister("broken")
