@@ -45,7 +45,9 @@ class Ablation(NamedTuple):
     cause: str               # the sentence the record carries
     options: dict            # keyword arguments of the engine class
     mode: str | None         # the mode to rebuild in (None: the same mode)
-    variant: str | None      # compare with this nedyn variant instead (``Instance.compared_robot``)
+    #: compare with this nedyn variant instead: a name (``Engine.compared_with``), or a
+    #: function robot -> Robot (nedyn's reading of the file as the engine changed it)
+    variant: object
     explains: str            # "engine" (a convention of the engine) or "reading" (the readings differ)
 
 
@@ -95,8 +97,9 @@ class Engine:
                 return f"{type(e).__name__}: {e}"
         return None
 
-    def ablations(self, mode: str) -> list:
-        """This engine's own suspected causes (Ablation) for a disagreement in mode."""
+    def ablations(self, robot, mode: str) -> list:
+        """This engine's own suspected causes (Ablation) for a disagreement on robot in mode,
+        found from the robot and its file (naming the links or joints), most specific first."""
         return []
 
     def load(self, robot, mode: str = "native") -> "Instance":
@@ -118,9 +121,10 @@ _VARIANTS = {
 }
 
 
-def variant(robot, name: str):
-    """The nedyn variant of robot called name (see ``Engine.compared_with``)."""
-    return _VARIANTS[name](robot)
+def variant(robot, name):
+    """The nedyn variant of robot called name (see ``Engine.compared_with``), or made by
+    name when it is a function robot -> Robot."""
+    return name(robot) if callable(name) else _VARIANTS[name](robot)
 
 
 class Instance:

@@ -21,6 +21,10 @@ Traps handled (each with a test in tests/engines/test_engine_traps.py that fails
   without mass or inertia; ``balanceinertia`` would change the dynamics, so such
   robots are Unsupported, with the link and the reason.
 - Joints are mapped by name; gravity is set from the robot (base frame).
+- URDF import fuses links on fixed joints (fusestatic) and adds a fused link's inertia
+  only when its mass is at least mjMINVAL (1e-15): a massless link with inertia loses it.
+  Native reads the file so; ``MujocoEngine(fusestatic=False)`` is the ablation that keeps
+  such links as bodies (``massless_fused_links`` names them).
 
 canonical: the model built with ``mujoco.MjSpec`` from the Robot: one body per
 joint at the joint placement, a hinge or slide about the joint axis, explicit
@@ -42,6 +46,7 @@ from __future__ import annotations
 import re
 
 import numpy as np
+from lxml import etree
 
 from .base import Ablation, Engine, Instance, Unsupported
 from .urdf_text import body_names, robot_urdf_path, stripped, to_text
@@ -73,14 +78,25 @@ class MujocoEngine(Engine):
     budget_reason = "double precision and the same recursive algorithms (RNE, CRB)"
     compared_with = "without_friction"
 
-    def __init__(self, damping: bool = False, raw_inertia: bool = False):
-        self.damping, self.raw_inertia = damping, raw_inertia
+    def __init__(self, damping: bool = False, raw_inertia: bool = False, fusestatic: bool = True):
+        self.damping, self.raw_inertia, self.fusestatic = damping, raw_inertia, fusestatic
         if damping:
             self.compared_with = "viscous_only"
 
-    def ablations(self, mode):
-        return [Ablation("the robot's inertias are not representable by MuJoCo's compiler",
-                         {"raw_inertia": True}, "canonical", None, "engine")]
+    def ablations(self, robot, mode):
+        out = []
+        if mode == "native" and robot.path and str(robot.path).lower().endswith(".urdf"):
+            dropped = massless_fused_links(stripped(str(robot.path)))
+            if dropped:
+                names = ", ".join(repr(name) for name in dropped)
+                out.append(Ablation(f"MuJoCo's fusing of fixed links (compiler fusestatic) drops the inertia of "
+                                    f"massless link{'s' if len(dropped) > 1 else ''} {names} (mass below 1e-15, "
+                                    "inertia not zero; agrees with fusestatic off)",
+                                    {"fusestatic": False}, mode, None, "engine"))
+        out.append(Ablation("the engine's own reading of the file differs from nedyn's (its canonical build, with "
+                            "the robot's inertias written into the compiled model, agrees)",
+                            {"raw_inertia": True}, "canonical", None, "reading"))
+        return out
 
     def _open(self, robot, mode):
         import mujoco
@@ -91,8 +107,10 @@ class MujocoEngine(Engine):
         mujoco.set_mju_user_warning(warnings.append)
         try:
             if mode == "native":
-                path = robot_urdf_path(robot, "MuJoCo")
-                model = mujoco.MjModel.from_xml_string(to_text(stripped(path)))
+                root = stripped(robot_urdf_path(robot, "MuJoCo"))
+                if not self.fusestatic:        # the ablation: keep fixed links as bodies of their own
+                    root.insert(0, etree.fromstring('<mujoco><compiler fusestatic="false"/></mujoco>'))
+                model = mujoco.MjModel.from_xml_string(to_text(root))
             else:
                 model = _canonical_spec(mujoco, robot, placeholder=self.raw_inertia).compile()
                 if self.raw_inertia:
@@ -109,6 +127,26 @@ class MujocoEngine(Engine):
         instance = MujocoInstance(self, robot, mode, mujoco, model)
         instance.warnings = warnings
         return instance
+
+
+# MuJoCo adds a fused body's inertia only when its mass is at least mjMINVAL
+MJMINVAL = 1e-15
+
+
+def massless_fused_links(root) -> tuple:
+    """Links of a stripped URDF on fixed joints whose mass is below mjMINVAL but whose
+    inertia is not zero: MuJoCo's fusestatic drops their inertia (engines.md)."""
+    fixed_children = {j.find("child").get("link") for j in root.findall("joint") if j.get("type") == "fixed"}
+    out = []
+    for link in root.findall("link"):
+        inertial = link.find("inertial")
+        if link.get("name") not in fixed_children or inertial is None:
+            continue
+        mass = float(inertial.find("mass").get("value"))
+        inertia = inertial.find("inertia")
+        if mass < MJMINVAL and any(float(inertia.get(k, "0")) != 0 for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")):
+            out.append(link.get("name"))
+    return tuple(out)
 
 
 def _quat(R: np.ndarray) -> np.ndarray:

@@ -9,14 +9,16 @@ Traps handled (each with a test in tests/engines/test_engine_traps.py that fails
   fail the tests on stale trees and rewritten files).
 - Loaded with ``useFixedBase=True, flags=URDF_USE_INERTIA_FROM_FILE``: without the
   flag the inertia is recomputed from the collision shape.
-- The file PyBullet reads is a stripped copy (no <visual>, no <collision>: any mesh
-  it cannot find fails loadURDF), in which every link without <inertial> gets an
-  explicit zero one (PyBullet would give it 1 kg and unit inertia) and the base
-  link's <inertial> is put at the base frame (PyBullet roots its inverse dynamics at
-  the base's inertial frame with the world transform set to identity, so a rotated
-  base inertial turns gravity; the fixed base's own inertia moves nothing).
-- An inertia that breaks the triangle inequality would silently be set to zero
-  ("Bad inertia tensor properties"): such robots are Unsupported, naming the link.
+- Native: PyBullet reads the file as written, a stripped copy (no <visual>, no
+  <collision>: any mesh it cannot find fails loadURDF). What it then does to the file is
+  a finding, each undone by an ablation that names the links (``findings``,
+  ``PybulletEngine.ablations``): a link without <inertial> gets 1 kg and unit inertia
+  (``zero_inertials``); its inverse dynamics is rooted at the base's inertial frame with
+  the world transform set to identity, so a rotated base inertial turns gravity
+  (``base_inertial_at_origin``); an inertia that breaks the triangle inequality is silently
+  set to zero ("Bad inertia tensor properties"; nedyn's reading with those inertias
+  zeroed agrees). Canonical: those repairs are part of the build, and an inertia
+  PyBullet would zero is Unsupported, naming the link.
 - Gravity defaults to 0: set from the robot (base frame) before every call.
 - ``calculateInverseDynamics`` takes one entry per non-fixed joint, as lists of
   Python floats, and ignores URDF damping and friction; PyBullet has no motor
@@ -36,6 +38,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from typing import NamedTuple
 
 import numpy as np
 from lxml import etree
@@ -50,29 +53,87 @@ _ZERO_INERTIAL = ('<inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/>'
                   '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>')
 
 
-def prepared(root: etree._Element, source: str, prediagonalise: bool = False) -> str:
-    """The URDF text PyBullet is to read (see the module docstring). prediagonalise:
-    write each inertia in its principal axes (computed here, in double precision)."""
+class FileFindings(NamedTuple):
+    """What PyBullet does to a URDF as written (engines.md), found in the file itself."""
+
+    root: str                 # the base link
+    no_inertial: tuple        # moving links without <inertial>: PyBullet gives each 1 kg and unit inertia
+    base_inertial: str | None  # the base link, if its <inertial> is rotated: that frame roots the inverse
+                               # dynamics with the world transform set to identity, which turns gravity
+    bad_inertia: tuple        # links whose inertia breaks the triangle inequality: PyBullet zeroes it
+
+
+def findings(root: etree._Element) -> FileFindings:
+    """The links of a stripped URDF that PyBullet reads otherwise than nedyn."""
     links = {el.get("name"): el for el in root.findall("link")}
     children = {j.find("child").get("link") for j in root.findall("joint")}
+    no_inertial, base, bad, root = [], None, [], None
     for name, link in links.items():
         inertial = link.find("inertial")
-        if name not in children:                 # the base: its inertial at the base frame
-            if inertial is not None:
-                link.remove(inertial)
-            link.insert(0, etree.fromstring(_ZERO_INERTIAL))
+        if name not in children:
+            root = name
+            origin = inertial.find("origin") if inertial is not None else None
+            rotated = origin is not None and any(float(x) != 0 for x in origin.get("rpy", "0 0 0").split())
+            base = name if rotated else None
         elif inertial is None:
+            no_inertial.append(name)
+        elif triangle_inequality_problem(_tensor(inertial)):
+            bad.append(name)
+    return FileFindings(root, tuple(no_inertial), base, tuple(bad))
+
+
+def _tensor(inertial: etree._Element) -> np.ndarray:
+    inertia = inertial.find("inertia")
+    return np.array([[float(inertia.get(_key(r, c))) for c in range(3)] for r in range(3)])
+
+
+def prepared(root: etree._Element, source: str, *, zero_inertials: bool = False, base_inertial_at_origin: bool = False,
+             prediagonalise: bool = False, refuse_bad_inertia: bool = False) -> str:
+    """The URDF text PyBullet is to read: the stripped file as written, or with repairs,
+    each of which undoes one thing PyBullet does to a file (the ablations):
+
+    zero_inertials: an explicit zero <inertial> for every link without one (PyBullet
+        gives it 1 kg and unit inertia);
+    base_inertial_at_origin: the base link's <inertial> at the base frame (PyBullet roots
+        its inverse dynamics at the base's inertial frame with the world transform set to
+        identity, so a rotated base inertial turns gravity; a fixed base's inertia moves nothing);
+    prediagonalise: each inertia in its principal axes, computed in double precision;
+    refuse_bad_inertia: Unsupported for an inertia that breaks the triangle inequality
+        (PyBullet sets it to zero: "Bad inertia tensor properties").
+    """
+    found = findings(root)
+    for link in root.findall("link"):
+        name, inertial = link.get("name"), link.find("inertial")
+        if name == found.base_inertial and base_inertial_at_origin:
+            link.remove(inertial)
             link.insert(0, etree.fromstring(_ZERO_INERTIAL))
-        else:
-            inertia = inertial.find("inertia")
-            I = np.array([[float(inertia.get(_key(r, c))) for c in range(3)] for r in range(3)])
-            problem = triangle_inequality_problem(I)
-            if problem:
+        elif name in found.no_inertial and zero_inertials:
+            link.insert(0, etree.fromstring(_ZERO_INERTIAL))
+        elif inertial is not None and name != found.root:    # a rotated base inertial would turn gravity
+            if name in found.bad_inertia and refuse_bad_inertia:
                 raise Unsupported(f"PyBullet would set the inertia of link {name!r} of {source} to zero: "
-                                  f"it {problem}")
-            if prediagonalise:
-                _principal_axes(inertial, I)
+                                  f"it {triangle_inequality_problem(_tensor(inertial))}")
+            if prediagonalise and name not in found.bad_inertia:   # PyBullet zeroes those whatever their axes
+                _principal_axes(inertial, _tensor(inertial))
     return to_text(root)
+
+
+def _with_inertias_zeroed(path: str, links: tuple):
+    """nedyn's reading of the URDF at path with the rotational inertia of links set to
+    zero (their mass and centre of mass kept), as PyBullet reads it; rigid body."""
+    import nedyn
+
+    root = stripped(path)
+    for link in root.findall("link"):
+        if link.get("name") in links:
+            inertia = link.find("inertial").find("inertia")
+            for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+                inertia.set(key, "0")
+    with tempfile.TemporaryDirectory(prefix="nedyn-pybullet-") as folder:
+        copy = os.path.join(folder, os.path.basename(path))
+        with open(copy, "w") as f:
+            f.write(to_text(root))
+        return nedyn.load(copy).rigid_body()
 
 
 def _principal_axes(inertial: etree._Element, I: np.ndarray) -> None:
@@ -97,6 +158,14 @@ def _principal_axes(inertial: etree._Element, I: np.ndarray) -> None:
         inertia.set(key, repr(float(value)))
 
 
+def _names(links: tuple) -> str:
+    """'link 'a'' or 'links 'a', 'b' and 'c''."""
+    quoted = [repr(name) for name in links]
+    if len(quoted) == 1:
+        return f"link {quoted[0]}"
+    return f"links {', '.join(quoted[:-1])} and {quoted[-1]}"
+
+
 def _key(r: int, c: int) -> str:
     a, b = sorted((r, c))
     return "i" + "xyz"[a] + "xyz"[b]
@@ -111,19 +180,48 @@ class PybulletEngine(Engine):
     budget_reason = "PyBullet diagonalises inertia tensors numerically (about 1e-10 seen)"
     compared_with = "rigid_body"
 
-    def __init__(self, prediagonalise: bool = False):
-        self.prediagonalise = prediagonalise
+    def __init__(self, prediagonalise: bool = False, zero_inertials: bool = False,
+                 base_inertial_at_origin: bool = False):
+        self.repairs = dict(prediagonalise=prediagonalise, zero_inertials=zero_inertials,
+                            base_inertial_at_origin=base_inertial_at_origin)
 
-    def ablations(self, mode):
-        return [Ablation("PyBullet diagonalises inertia tensors numerically (agrees with them given in "
-                         "principal axes)", {"prediagonalise": True}, mode, None, "engine")]
+    def ablations(self, robot, mode):
+        """What PyBullet does to this file, link by link (each undone alone, then all of them
+        together, with the numerical diagonalisation of the inertias too), then the
+        diagonalisation alone."""
+        diagonalises = Ablation("PyBullet diagonalises inertia tensors numerically (agrees with them given in "
+                                "principal axes)", {"prediagonalise": True}, mode, None, "engine")
+        if not (mode == "native" and robot.path and str(robot.path).lower().endswith(".urdf")):
+            return [diagonalises]
+        path = str(robot.path)
+        found = findings(stripped(path))
+        zeroed = (lambda _: _with_inertias_zeroed(path, found.bad_inertia)) if found.bad_inertia else None
+        faults = []          # (what PyBullet does, the repair that undoes it, the nedyn variant it needs)
+        if found.no_inertial:
+            faults.append((f"gives {_names(found.no_inertial)} (no <inertial>) 1 kg and unit inertia",
+                           {"zero_inertials": True}, None))
+        if found.base_inertial:
+            faults.append((f"roots its inverse dynamics at the inertial frame of the base link "
+                           f"{found.base_inertial!r}, which turns gravity", {"base_inertial_at_origin": True}, None))
+        if found.bad_inertia:
+            faults.append((f"sets the inertia of {_names(found.bad_inertia)} to zero (it breaks the triangle "
+                           "inequality: 'Bad inertia tensor properties')", {}, zeroed))
+        out = [Ablation(f"PyBullet {what} (agrees with that undone)", options, mode, compared, "engine")
+               for what, options, compared in faults]
+        if faults:
+            every = {k: v for _, options, _ in faults for k, v in options.items()}
+            out.append(Ablation("PyBullet " + "; ".join(what for what, _, _ in faults)
+                                + "; and it diagonalises inertia tensors numerically (agrees with all of that undone)",
+                                {**every, "prediagonalise": True}, mode, zeroed, "engine"))
+        return out + [diagonalises]
 
     def _open(self, robot, mode):
-        if mode == "native":
-            root = stripped(robot_urdf_path(robot, "PyBullet"))
-        else:
-            root = etree.fromstring(from_robot(robot))
-        text = prepared(root, robot.name, self.prediagonalise)
+        if mode == "native":      # the file as written: only visuals and collisions stripped
+            text = prepared(stripped(robot_urdf_path(robot, "PyBullet")), robot.name, **self.repairs)
+        else:                     # nedyn's Robot: explicit inertials, refused where PyBullet would zero one
+            text = prepared(etree.fromstring(from_robot(robot)), robot.name, refuse_bad_inertia=True,
+                            zero_inertials=True, base_inertial_at_origin=True,
+                            prediagonalise=self.repairs["prediagonalise"])
         return PybulletInstance(self, robot, mode, text)
 
 

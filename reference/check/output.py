@@ -112,8 +112,9 @@ def summary(results) -> str:
     unexplained ones first."""
     records = records_of(results)
     counts = {s: sum(r.status == s for r in records) for s in SEVERITY}
+    unexplained = sum(r.status in ("engine-outlier", "nedyn-fails") and r.cause == "unexplained" for r in records)
     lines = [f"nedyn check: {len(results)} models, {len(records)} comparisons: "
-             + ", ".join(f"{k} {v}" for k, v in counts.items())]
+             + ", ".join(f"{k} {v}" for k, v in counts.items()) + f"; {unexplained} unexplained"]
     failed_to_load = [r for r in results if "error" in r.card]
     for r in failed_to_load:
         lines.append(f"  not loaded: {r.card['error']}")

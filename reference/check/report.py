@@ -169,7 +169,7 @@ def write_report(results, folder: str, command: list) -> str:
     import jinja2
 
     env = jinja2.Environment(loader=jinja2.PackageLoader("reference.check", "templates"),
-                             autoescape=jinja2.select_autoescape(), undefined=jinja2.StrictUndefined)
+                             autoescape=True, undefined=jinja2.StrictUndefined)   # file text (link names, causes) is never markup
     os.makedirs(folder, exist_ok=True)
     versions = output.versions()
     records = output.records_of(results)

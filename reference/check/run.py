@@ -34,11 +34,16 @@ class ModelResult(NamedTuple):
     case: Case | None = None
 
 
+# an ablation explains a disagreement when it takes the error back within the budget and
+# shrinks it this many times: dipping just under the budget is no explanation
+VANISHES = 100.0
+
+
 def _diagnose(record: Record, case: Case) -> Record:
     """Try the known causes on a disagreeing record; the first that makes it vanish is its cause."""
     before = record.max_rel_err
     engine_class = registry.engine_class(record.engine)
-    for cause, options, mode, compared, explains in ablations(engine_class(), record.mode):
+    for cause, options, mode, compared, explains in ablations(engine_class(), case.robot, record.mode):
         try:
             with engine_class(**options).load(case.robot, mode) as instance:
                 if compared is not None:
@@ -46,11 +51,14 @@ def _diagnose(record: Record, case: Case) -> Record:
                 after = compare(instance, record.quantity, case.states, record.model)
         except Unsupported:
             continue
-        if after.status != "unsupported" and not after.disagrees:
-            return dataclasses.replace(record, cause=cause, evidence={
-                "before": before, "after": after.max_rel_err, "explains": explains,
-                "rebuilt": f"{record.engine} {mode}"
-                + (f" with {options}" if options else "") + (f", compared with robot.{compared}()" if compared else "")})
+        # the disagreement vanishes: back within the budget, and by a factor of 100 at least
+        if after.status != "unsupported" and not after.disagrees and after.max_rel_err <= before / VANISHES:
+            rebuilt = f"{record.engine} {mode}" + (f" with {options}" if options else "")
+            if compared is not None:
+                rebuilt += (", compared with nedyn's reading of the file as the engine changed it" if callable(compared)
+                            else f", compared with robot.{compared}()")
+            return dataclasses.replace(record, cause=f"{cause}: {before:.2g} -> {after.max_rel_err:.2g}", evidence={
+                "before": before, "after": after.max_rel_err, "explains": explains, "rebuilt": rebuilt})
     return record
 
 

@@ -29,15 +29,16 @@ def witnesses_parsing(record) -> bool:
     return PARSING in engine.witnesses.get(record.mode, ())
 
 
-def ablations(engine, mode: str) -> list:
-    """The known causes to try on a disagreeing instance, in order: a native load against
-    the engine's canonical build (the readings differ), the engine's own (``Engine.ablations``),
+def ablations(engine, robot, mode: str) -> list:
+    """The known causes to try on a disagreeing instance, in order: the engine's own
+    (``Engine.ablations``: what it does to this file, naming the links), then a native load
+    against the engine's canonical build (the readings differ, for a reason not known),
     and comparing with another nedyn variant. A success explains "engine" (a convention
     of the engine) or "reading" (the engine and nedyn read the file differently: which one
     is right, only the independent witnesses can tell)."""
-    own = [a if a.mode else a._replace(mode=mode) for a in engine.ablations(mode)]
+    own = [a if a.mode else a._replace(mode=mode) for a in engine.ablations(robot, mode)]
     reading = [READING] if mode == "native" and "canonical" in engine.modes else []
-    return reading + own + [a._replace(mode=mode) for a in VARIANTS]
+    return own + reading + [a._replace(mode=mode) for a in VARIANTS]
 
 
 def decide(records: list) -> list:

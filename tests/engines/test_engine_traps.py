@@ -168,36 +168,84 @@ def test_mujoco_gravity_comes_from_the_robot(tmp_path):
 
 # -- PyBullet -----------------------------------------------------------------
 
+def verdicts(tmp_path, text, engines=("pybullet", "pinocchio"), name="robot.urdf") -> dict:
+    """The harness's records, after the verdict, of a robot file: (engine, mode, quantity) -> record."""
+    from reference.check import build_case, check_case
+
+    path = tmp_path / name
+    path.write_text(text)
+    result = check_case(build_case(str(path), 2, 0), engines, ("native", "canonical"))
+    return {(r.engine, r.mode, r.quantity): r for r in result.records}
+
+
+def assert_explained(records, engine, fragments):
+    """Every disagreeing native record of engine is an outlier whose cause names the fragments."""
+    found = [r for (e, m, q), r in records.items() if e == engine and m == "native" and r.disagrees]
+    assert found, "the engine reads the file as written: it must disagree"
+    for r in found:
+        assert r.status == "engine-outlier" and all(f in r.cause for f in fragments), (r.key, r.cause)
+        assert r.evidence["after"] <= r.budget and r.evidence["explains"] == "engine"
+
+
 def test_pybullet_needs_no_meshes_and_ignores_damping(tmp_path):
     robot = load_text(tmp_path, BRANCHY)
     with reference.engine("pybullet").load(robot) as instance:
         assert instance.compared_robot.viscous.max() == 0 and instance.compared_robot.motor_inertia.max() == 0
-    agree("pybullet", robot)
+    agree_repaired = reference.engine("pybullet", zero_inertials=True)      # BRANCHY's 'tool' has no <inertial>
+    with agree_repaired.load(robot, "native") as instance:
+        errors = engine_check.errors(instance, *STATE)
+    assert max(errors.values()) <= agree_repaired.budget, errors
 
 
-def test_pybullet_link_without_inertial_has_no_mass(tmp_path):
-    """BRANCHY's fixed 'tool' link has no <inertial>: PyBullet alone would give it 1 kg."""
+def test_pybullet_link_without_inertial_gets_1_kg_as_written(tmp_path):
+    """BRANCHY's fixed 'tool' link has no <inertial>: PyBullet reads the file as written and
+    gives it 1 kg; the verdict names the link, and an explicit zero <inertial> agrees."""
     robot = load_text(tmp_path, BRANCHY)
     assert any("tool" in m for m in robot.lint)
-    agree("pybullet", robot)
+    with reference.engine("pybullet").load(robot, "native") as instance:
+        assert max(engine_check.errors(instance, *STATE).values()) > 1e-3
+    assert_explained(verdicts(tmp_path, BRANCHY), "pybullet", ["link 'tool' (no <inertial>) 1 kg"])
 
 
-def test_pybullet_base_inertial_rotation_does_not_turn_gravity(tmp_path):
-    text = BRANCHY.replace('<link name="base"/>', '<link name="base"><inertial><origin xyz="0.1 0 0" '
-                           'rpy="0.5 0.3 0.1"/><mass value="3"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.2" '
-                           'iyz="0" izz="0.3"/></inertial></link>')
-    agree("pybullet", load_text(tmp_path, text))
+ROTATED_BASE = BRANCHY.replace('<link name="tool"/>', '<link name="tool"><inertial><mass value="0"/><inertia ixx="0" '
+                               'ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>').replace(
+    '<link name="base"/>', '<link name="base"><inertial><origin xyz="0.1 0 0" rpy="0.5 0.3 0.1"/><mass value="3"/>'
+    '<inertia ixx="0.1" ixy="0" ixz="0" iyy="0.2" iyz="0" izz="0.3"/></inertial></link>')
 
 
-def test_pybullet_triangle_inequality_is_unsupported():
-    with pytest.raises(reference.Unsupported, match="PyBullet would set the inertia of link 'link_11.0'"):
-        reference.engine("pybullet").load(nedyn.load("allegro_left_hand"))
+def test_pybullet_rotated_base_inertial_turns_gravity_as_written(tmp_path):
+    records = verdicts(tmp_path, ROTATED_BASE)
+    assert records["pybullet", "native", "gravity"].max_rel_err > 1e-3
+    assert_explained(records, "pybullet", ["inertial frame of the base link 'base'", "turns gravity"])
+    assert records["pybullet", "canonical", "gravity"].status == "agree"
+
+
+def test_pybullet_zeroes_an_inertia_that_breaks_the_triangle_inequality(tmp_path):
+    """PyBullet accepts such a file and sets the inertia to zero: it answers, and the cause
+    names the link (nedyn with that inertia zeroed agrees); its canonical build is refused."""
+    text = BRANCHY.replace('<link name="tool"/>', '<link name="tool"><inertial><mass value="0"/><inertia ixx="0" '
+                           'ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>').replace(
+        'ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.005"', 'ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" '
+        'izz="0.05"')
+    records = verdicts(tmp_path, text)
+    assert_explained(records, "pybullet", ["sets the inertia of link 'fore' to zero", "triangle inequality"])
+    with pytest.raises(reference.Unsupported, match="PyBullet would set the inertia of link"):
+        reference.engine("pybullet").load(nedyn.load(tmp_path / "robot.urdf"), "canonical")
+
+
+def test_mujoco_fusestatic_drops_the_inertia_of_a_massless_fixed_link(tmp_path):
+    """A massless fixed link with a non-zero inertia (bolt's feet): MuJoCo's fusing drops the
+    inertia; the cause names the link, and fusestatic off agrees."""
+    text = BRANCHY.replace('<link name="tool"/>', '<link name="tool"><inertial><mass value="0"/><inertia ixx="0.002" '
+                           'ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.004"/></inertial></link>')
+    records = verdicts(tmp_path, text, ("mujoco", "pinocchio"))
+    assert_explained(records, "mujoco", ["fusestatic", "massless link 'tool'"])
 
 
 def test_pybullet_reads_a_rewritten_file_afresh(tmp_path):
     """URDFs are cached by file name: a file rewritten under the same name must not
     give the old robot's numbers, even while the old robot is still loaded."""
-    engine = reference.engine("pybullet")
+    engine = reference.engine("pybullet", zero_inertials=True)      # BRANCHY's 'tool' has no <inertial>
     first = load_text(tmp_path, BRANCHY)
     with engine.load(first) as a:
         second = load_text(tmp_path, BRANCHY.replace('<mass value="2.0"/>', '<mass value="7.0"/>'))

@@ -78,9 +78,20 @@ def test_engine_agrees_with_nedyn(model, engine_name, mode):
             errors = engine_check.published_errors(instance)
         else:
             errors = engine_check.errors(instance, *_states(robot))
-    for quantity, error in errors.items():
-        findings.record_worst(f"{engine_name} {mode} vs nedyn", quantity, error, model)
-    assert errors and max(errors.values()) <= engine.budget, (errors, engine.budget_reason)
+    assert errors
+    if max(errors.values()) <= engine.budget:
+        for quantity, error in errors.items():
+            findings.record_worst(f"{engine_name} {mode} vs nedyn", quantity, error, model)
+        return
+    # an engine that reads the file as written may change it (PyBullet's 1 kg default, its
+    # zeroing of inertias): then the harness must name what it did, link by link
+    from reference.check import build_case, check_case
+
+    records = check_case(build_case(model, 2, 0), (engine_name, "pinocchio"), (mode,)).records
+    disagreeing = [r for r in records if r.engine == engine_name and r.disagrees]
+    assert mode == "native" and disagreeing, (errors, engine.budget_reason)
+    for r in disagreeing:
+        assert r.status == "engine-outlier" and r.cause != "unexplained" and "link" in r.cause, (r.key, r.cause)
 
 
 @pytest.mark.parametrize("engine_name,mode", [(e, m) for e, m in ENGINE_MODES if e not in ("rtb", "published")])

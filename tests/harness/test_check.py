@@ -22,7 +22,7 @@ def test_check_puma560_passes_and_writes_every_field(tmp_path):
     out = tmp_path / "check.json"
     run = run_check("puma560", *FAST, "--json", str(out))
     assert run.returncode == 0, run.stdout + run.stderr
-    assert run.stdout.startswith("nedyn check: 1 models, ")
+    assert run.stdout.startswith("nedyn check: 1 models, ") and "; 0 unexplained" in run.stdout.splitlines()[0]
     doc = json.loads(out.read_text())
     assert doc["seed"] == 0 and doc["command"][:3] == ["nedyn", "check", "puma560"]
     assert {"python", "numpy", "nedyn", "pinocchio", "mujoco", "pybullet", "rtb"} <= set(doc["versions"])
@@ -69,15 +69,16 @@ def test_a_wrong_copy_of_a_published_model_fails_the_gate(tmp_path):
 
 
 def test_a_disagreement_gets_its_cause_by_ablation(tmp_path):
-    """MuJoCo's own import of bolt's URDF differs from nedyn's; its canonical build agrees,
-    and so do Pinocchio's and PyBullet's imports: an engine outlier with its evidence."""
+    """MuJoCo's import of bolt's URDF drops the inertia of its massless feet (fusestatic);
+    Pinocchio's import agrees with nedyn: an engine outlier whose cause names the links."""
     out = tmp_path / "bolt.json"
     run = run_check("bolt", "--engines", "mujoco,pinocchio", "--samples", "2", "--json", str(out))
     assert run.returncode == 0, run.stdout
     record = next(r for r in json.loads(out.read_text())["records"]
                   if r["engine"] == "mujoco" and r["mode"] == "native" and r["quantity"] == "inverse_dynamics")
     assert record["status"] == "engine-outlier"
-    assert record["cause"].startswith("the engine's own reading of the file differs from nedyn's")
+    assert record["cause"].startswith("MuJoCo's fusing of fixed links (compiler fusestatic) drops the inertia "
+                                      "of massless links 'FL_FOOT', 'FR_FOOT'")
     assert record["evidence"]["before"] > 1e-9 > record["evidence"]["after"]
     assert record["evidence"]["witnesses agreeing with nedyn"] == ["pinocchio native"]
 
@@ -200,3 +201,19 @@ def test_a_model_whose_answers_overflow_fails_instead_of_agreeing(tmp_path):
             assert r["status"] in ("nedyn-fails", "engine-outlier") and "is not finite" in r["cause"], r
     failed = [r for r in records if r["status"] == "nedyn-fails"]
     assert any(r["cause"].startswith("nedyn's answer is not finite") for r in failed)
+
+
+def test_report_escapes_the_text_of_files_and_causes(tmp_path):
+    """A cause quotes '<inertial>' and a link may be named like markup: the report shows
+    both as text and never runs them."""
+    from robot_texts import BRANCHY
+
+    hostile = "&lt;img src=x onerror=alert(1)&gt;"            # the link's name is <img src=x onerror=alert(1)>
+    path = tmp_path / "branchy.urdf"
+    path.write_text(BRANCHY.replace('"tool"', f'"{hostile}"'))
+    report = tmp_path / "report"
+    run = run_check(str(path), "--engines", "pybullet,pinocchio", "--samples", "2", "--report", str(report))
+    assert run.returncode == 0, run.stdout + run.stderr
+    page = (report / "model-branchy.html").read_text()
+    assert "(no &lt;inertial&gt;) 1 kg" in page and "&lt;img src=x onerror=alert(1)&gt;" in page
+    assert "<img src=x" not in page and "<inertial>" not in page
