@@ -14,6 +14,7 @@ _ADAPTERS = {
     "mujoco": "reference.mujoco_adapter:MujocoEngine",
     "pybullet": "reference.pybullet_adapter:PybulletEngine",
     "rtb": "reference.rtb_adapter:RtbEngine",
+    "rtb_python": "reference.rtb_adapter:RtbPythonEngine",
     "published": "reference.published:PublishedEngine",
 }
 

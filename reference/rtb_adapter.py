@@ -30,7 +30,7 @@ from nedyn.dh import DHTable
 
 from nedyn.quantities import QUANTITIES
 
-from .base import DYNAMICS, PARSING, Engine, Instance, Unsupported
+from .base import DYNAMICS, PARSING, Ablation, Engine, Instance, Unsupported
 
 
 def _rows(robot) -> tuple:
@@ -71,6 +71,19 @@ class RtbEngine(Engine):
     budget_reason = "double precision and the same recursion (Corke's rne) on the same numbers"
     compared_with = "robot"
 
+    def __init__(self, python: bool = False):
+        self.python = python        # rne_python (pure Python) instead of the C rne (_frne_c)
+
+    def ablations(self, robot, mode):
+        """The C rne's known fault (engines.md): a prismatic first joint makes it add the
+        base-frame gravity into a variable later joints reuse."""
+        if self.python or robot.joint_types[0] != "prismatic":
+            return []
+        g = ", ".join(f"{x:.3g}" for x in robot.gravity_base)
+        return [Ablation(f"the toolbox's C rne is wrong when joint 1 ({robot.joint_names[0]!r}) is prismatic: it "
+                         f"adds the base-frame gravity ({g}) into a variable later joints reuse (its Python path "
+                         "rne_python agrees)", {"python": True}, mode, None, "engine")]
+
     def _open(self, robot, mode):
         convention, rows = _rows(robot)          # Unsupported for URDF robots, before the import
         import roboticstoolbox as rtb
@@ -87,24 +100,42 @@ class RtbEngine(Engine):
         model.gravity = np.array(robot.gravity, dtype=float)
         rigid = model.nofriction(coulomb=True, viscous=True)
         rigid.base, rigid.gravity = model.base, model.gravity
-        return RtbInstance(self, robot, mode, model, rigid)
+        instance = (RtbPythonInstance if self.python else RtbInstance)(self, robot, mode, model, rigid)
+        return instance
+
+
+class RtbPythonEngine(RtbEngine):
+    """The toolbox's other path: rne_python, and what is built on it (gravity, bias, accel),
+    a second witness with the same reading of the DH file; where the two paths disagree,
+    that is a toolbox finding."""
+
+    name = "rtb_python"
+    budget_reason = "double precision and the same recursion (Corke's rne_python) on the same numbers"
+
+    def __init__(self, python: bool = True):
+        super().__init__(python=True)
 
 
 class RtbInstance(Instance):
+    """The toolbox's default path: its C rne (``_frne_c``), behind rne, gravload and accel."""
+
     def __init__(self, engine, robot, mode, model, without_friction):
         super().__init__(engine, robot, mode)
         if model.n != robot.n:
             raise Unsupported(f"the toolbox reads {model.n} joints in {robot.path}, nedyn {robot.n}")
         self.model, self.without_friction = model, without_friction
 
+    def _rne(self, model, q, qd, qdd):
+        return np.asarray(model.rne(q, qd, qdd), dtype=float)
+
     def _inverse_dynamics(self, q, qd, qdd):
-        return np.asarray(self.model.rne(q, qd, qdd), dtype=float)
+        return self._rne(self.model, q, qd, qdd)
 
     def _gravity(self, q):
         return np.asarray(self.model.gravload(q), dtype=float)
 
     def _bias(self, q, qd):
-        return np.asarray(self.without_friction.rne(q, qd, np.zeros(self.robot.n)), dtype=float)
+        return self._rne(self.without_friction, q, qd, np.zeros(self.robot.n))
 
     def _mass_matrix(self, q):
         return np.asarray(self.model.inertia(q), dtype=float)
@@ -114,3 +145,34 @@ class RtbInstance(Instance):
 
     def _coriolis_matrix(self, q, qd):
         return np.asarray(self.model.coriolis(q, qd), dtype=float)
+
+
+class RtbPythonInstance(RtbInstance):
+    """rne_python for everything: M column by column (NE_0(q, 0, e_i), motor inertia
+    included), gravity, bias and accel from it; the Christoffel C is the toolbox's own."""
+
+    def _rne(self, model, q, qd, qdd):
+        return np.asarray(model.rne_python(q, qd, qdd), dtype=float)
+
+    def _c(self, q, qd):
+        """c(q, qd) from rne_python: no gravity, no friction, no acceleration."""
+        zero = np.zeros(self.robot.n)
+        return np.asarray(self.without_friction.rne_python(q, qd, zero, gravity=[0.0, 0.0, 0.0]), dtype=float)
+
+    def _mass_matrix(self, q):
+        n, zero = self.robot.n, np.zeros(self.robot.n)
+        return np.column_stack([np.asarray(self.without_friction.rne_python(q, zero, e, gravity=[0.0, 0.0, 0.0]),
+                                           dtype=float) for e in np.eye(n)])
+
+    def _coriolis_matrix(self, q, qd):
+        """The Christoffel C by Kawasaki's formula over rne_python (the toolbox's own coriolis
+        is built on its C path): column i = 1/2 (c(qd + e_i) - c(qd) - c(e_i))."""
+        c_qd = self._c(q, qd)
+        return np.column_stack([0.5 * (self._c(q, qd + e) - c_qd - self._c(q, e)) for e in np.eye(self.robot.n)])
+
+    def _gravity(self, q):
+        zero = np.zeros(self.robot.n)
+        return np.asarray(self.without_friction.rne_python(q, zero, zero), dtype=float)
+
+    def _forward_dynamics(self, q, qd, u):
+        return np.linalg.solve(self._mass_matrix(q), u - self._rne(self.model, q, qd, np.zeros(self.robot.n)))

@@ -311,3 +311,29 @@ def test_published_figures_follow_the_robot_by_name(tmp_path):
     with reference.engine("published").load(robot.with_base(rotx(np.pi))) as upside_down:
         assert len(upside_down.states("gravity")) == 1
         assert upside_down.gravity(robot.poses["qn"])[1] == -31.63988
+
+
+# -- the toolbox's two paths --------------------------------------------------------
+
+def slider_arm(convention: str) -> str:
+    """A DH arm whose first joint is prismatic, on a tilted base: the toolbox's C rne adds
+    gravity into a variable later joints reuse (engines.md), its rne_python does not."""
+    c, s = float(np.cos(0.5)), float(np.sin(0.5))
+    joint = ('\n[[joints]]\ntype = "{type}"\na = {a}\nalpha = {alpha}\n{const}\nmass = {mass}\ncom = [0.05, 0.02, -0.1]\n'
+             'inertia = [[0.02, 0.001, 0.0], [0.001, 0.03, 0.0], [0.0, 0.0, 0.04]]\n')
+    return (f'name = "slider_{convention}"\nconvention = "{convention}"\n'
+            f'base = [[1, 0, 0, 0], [0, {c!r}, {-s!r}, 0], [0, {s!r}, {c!r}, 0], [0, 0, 0, 1]]\n'
+            + joint.format(type="prismatic", a=0.1, alpha=1.5707963267948966, const="theta = 0.2", mass=2.0)
+            + joint.format(type="revolute", a=0.5, alpha=0.0, const="d = 0.1", mass=1.5)
+            + joint.format(type="revolute", a=0.3, alpha=-1.5707963267948966, const="d = 0.0", mass=1.0))
+
+
+@pytest.mark.parametrize("convention", ["standard", "modified"])
+def test_rtb_c_rne_fault_is_the_toolbox_not_nedyn(tmp_path, convention):
+    records = verdicts(tmp_path, slider_arm(convention), ("rtb", "rtb_python", "pinocchio"), name="slider.toml")
+    wrong = [r for (e, m, q), r in records.items() if e == "rtb" and r.disagrees]
+    assert wrong and all(r.status == "engine-outlier" and "toolbox's C rne is wrong when joint 1 ('q1') is "
+                         "prismatic" in r.cause and r.evidence["after"] <= r.budget for r in wrong), \
+        [(r.key, r.cause) for r in wrong]
+    assert all(r.status == "agree" for (e, m, q), r in records.items() if e == "rtb_python" and r.max_rel_err is not None)
+    assert not any(r.status == "nedyn-fails" for r in records.values())

@@ -94,10 +94,15 @@ def test_engine_agrees_with_nedyn(model, engine_name, mode):
         assert r.status == "engine-outlier" and r.cause != "unexplained" and "link" in r.cause, (r.key, r.cause)
 
 
-@pytest.mark.parametrize("engine_name,mode", [(e, m) for e, m in ENGINE_MODES if e not in ("rtb", "published")])
+@pytest.mark.parametrize("engine_name,mode", ENGINE_MODES)
 def test_results_do_not_depend_on_what_was_loaded_before(engine_name, mode):
-    """The same robot first and last in a sequence of others gives the same numbers."""
+    """The same robot first and last in a sequence of others gives the same numbers (the
+    engines that read URDF robots; the DH engines have their own test below)."""
     engine = reference.engine(engine_name)
+    try:
+        engine.load(nedyn.load("ur5"), mode).close()
+    except reference.Unsupported as e:
+        pytest.skip(f"Unsupported: {e}")
     q, qd, qdd = _states(nedyn.load("ur5"))
     answers = []
     for name in ["ur5", "talos_reduced", "panda", "xarm7", "ur5"]:
@@ -110,8 +115,9 @@ def test_results_do_not_depend_on_what_was_loaded_before(engine_name, mode):
     assert np.array_equal(answers[0][0], answers[1][0]) and np.array_equal(answers[0][1], answers[1][1])
 
 
-def test_rtb_agrees_on_dh_robots_after_loading_others():
-    engine = reference.engine("rtb")
+@pytest.mark.parametrize("engine_name", ["rtb", "rtb_python"])
+def test_rtb_agrees_on_dh_robots_after_loading_others(engine_name):
+    engine = reference.engine(engine_name)
     robot = nedyn.load("puma560")
     q, qd, qdd = _states(robot)
     first = engine.load(robot).inverse_dynamics(q, qd, qdd)
