@@ -75,6 +75,9 @@ class Engine:
     decisive = False
     #: the engine answers at states of its own (``Instance.states_for``), not the sampled ones
     own_states = False
+    #: quantities the engine does not expose but the adapter derives from what it does
+    #: (quantity -> how), labelled so in each record's evidence
+    derived: dict = {}
 
     @property
     def version(self) -> str:
@@ -207,3 +210,15 @@ class Instance:
     # defaults derived from other answers of the same engine
     def _momentum(self, q, qd):
         return self._mass_matrix(q) @ qd
+
+    def _coriolis_matrix(self, q, qd):
+        """The Christoffel C by Kawasaki's formula over the engine's own c = bias - gravity:
+        column i = 1/2 (c(qd + e_i) - c(qd) - c(e_i)) (a witness derived from the engine's
+        bias forces: ``Engine.derived``)."""
+        gravity = self._gravity(q)
+
+        def c(v):
+            return self._bias(q, v) - gravity
+
+        c_qd = c(qd)
+        return np.column_stack([0.5 * (c(qd + e) - c_qd - c(e)) for e in np.eye(self.robot.n)])

@@ -73,7 +73,9 @@ class MujocoEngine(Engine):
     preload = ("mujoco",)
     requires = ("mujoco",)
     quantities = frozenset({"inverse_dynamics", "gravity", "coriolis", "mass_matrix", "momentum",
-                            "forward_dynamics"})
+                            "forward_dynamics",
+                            "coriolis_matrix"})
+    derived = {"coriolis_matrix": "Kawasaki's formula over the engine's bias forces (it exposes no Coriolis matrix)"}
     budget = 1e-12
     budget_reason = "double precision and the same recursive algorithms (RNE, CRB)"
     compared_with = "without_friction"

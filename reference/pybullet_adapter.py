@@ -175,7 +175,8 @@ class PybulletEngine(Engine):
     name = "pybullet"
     package = "pybullet"
     requires = ("pybullet",)
-    quantities = frozenset({"inverse_dynamics", "gravity", "coriolis", "mass_matrix", "momentum"})
+    quantities = frozenset({"inverse_dynamics", "gravity", "coriolis", "mass_matrix", "momentum", "coriolis_matrix"})
+    derived = {"coriolis_matrix": "Kawasaki's formula over the engine's bias forces (it exposes no Coriolis matrix)"}
     budget = 1e-9
     budget_reason = "PyBullet diagonalises inertia tensors numerically (about 1e-10 seen)"
     compared_with = "rigid_body"

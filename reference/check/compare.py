@@ -141,7 +141,9 @@ def compare(instance, quantity: str, s, model: str) -> Record:
         for who, values in (("nedyn", ours), ("engine", theirs)):   # nedyn's first: no witness vouches for it
             if not np.all(np.isfinite(values)):
                 return _not_finite(record, who, values, s, names)
-        return dataclasses.replace(record, **errors(theirs, ours, s, names))
+        found = errors(theirs, ours, s, names)
+        how = instance.engine.derived.get(quantity)
+        return dataclasses.replace(record, evidence={"derived witness": how} if how else None, **found)
 
 
 def self_checks(robot, s, model: str) -> list:

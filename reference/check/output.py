@@ -107,6 +107,37 @@ def regressions(results, baseline_text: str) -> list:
     return out
 
 
+def witnesses(result) -> dict:
+    """quantity -> the engines that answer it on this model (any mode; nedyn's identities aside)."""
+    from nedyn.quantities import QUANTITIES
+
+    out = {q: set() for q in QUANTITIES}
+    for r in result.records:
+        if r.engine != IDENTITY_ENGINE and r.status != "unsupported" and r.quantity in out:
+            out[r.quantity].add(r.engine)
+    return out
+
+
+def witness_lines(results) -> list:
+    """The summary's witness count: per quantity the fewest engines answering on any model,
+    and the model x quantity cells that rest on fewer than two."""
+    loaded = [r for r in results if r.records]
+    if not loaded:
+        return []
+    tables = {r.model: witnesses(r) for r in loaded}
+    quantities = list(next(iter(tables.values())))
+    fewest = {q: min(len(t[q]) for t in tables.values()) for q in quantities}
+    thin = [(m, q, sorted(t[q])) for m, t in tables.items() for q in quantities if len(t[q]) < 2]
+    lines = ["  witnesses (engines answering), fewest on any model: "
+             + ", ".join(f"{q} {k}" for q, k in fewest.items())
+             + f"; {len(thin)} of {len(tables) * len(quantities)} model x quantity cells rest on fewer than two"]
+    for m, q, engines in thin[:5]:
+        lines.append(f"    {m} {q}: {', '.join(engines) or 'none'}")
+    if len(thin) > 5:
+        lines.append(f"    ... and {len(thin) - 5} more (see --json or --report)")
+    return lines
+
+
 def summary(results) -> str:
     """One screen: counts by status, then every record that is not 'agree' or 'unsupported',
     unexplained ones first."""
@@ -130,6 +161,7 @@ def summary(results) -> str:
                 key=lambda r: r.max_rel_err / r.budget, default=None)
     if worst is not None:
         lines.append(f"  closest to its budget: {worst.key} {worst.max_rel_err:.2e} (budget {worst.budget:.0e})")
+    lines += witness_lines(results)
     lint = sum(len(r.lint) for r in results)
     lines.append(f"  lint: {lint} warnings on {sum(bool(r.lint) for r in results)} models")
     return "\n".join(lines)

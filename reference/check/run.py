@@ -58,7 +58,8 @@ def _diagnose(record: Record, case: Case) -> Record:
                 rebuilt += (", compared with nedyn's reading of the file as the engine changed it" if callable(compared)
                             else f", compared with robot.{compared}()")
             return dataclasses.replace(record, cause=f"{cause}: {before:.2g} -> {after.max_rel_err:.2g}", evidence={
-                "before": before, "after": after.max_rel_err, "explains": explains, "rebuilt": rebuilt})
+                **(record.evidence or {}), "before": before, "after": after.max_rel_err, "explains": explains,
+                "rebuilt": rebuilt})
     return record
 
 

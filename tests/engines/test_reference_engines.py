@@ -135,9 +135,6 @@ def test_engines_name_and_version():
 
 
 def test_unsupported_quantity_says_why():
-    with reference.engine("mujoco").load(nedyn.load("ur5"), "native") as instance:
-        with pytest.raises(reference.Unsupported, match="mujoco has no Christoffel Coriolis matrix"):
-            instance.coriolis_matrix(np.zeros(6), np.zeros(6))
     with reference.engine("pybullet").load(nedyn.load("ur5"), "native") as instance:
         with pytest.raises(reference.Unsupported, match="no forward-dynamics call"):
             instance.forward_dynamics(np.zeros(6), np.zeros(6), np.zeros(6))
@@ -149,3 +146,19 @@ def test_unsupported_quantity_says_why():
         reference.engine("published").load(nedyn.load("ur5"))
     with pytest.raises(reference.Unsupported, match="has no 'canonical' mode"):
         reference.engine("rtb").load(nedyn.load("puma560"), "canonical")
+
+
+@pytest.mark.parametrize("engine_name", ["mujoco", "pybullet"])
+def test_engines_without_a_coriolis_matrix_give_kawasakis_from_their_bias_labelled(engine_name):
+    """MuJoCo and PyBullet expose no Coriolis matrix: the adapter derives the Christoffel C by
+    Kawasaki's formula over their bias forces, and the record says it is derived."""
+    from reference.check.compare import compare
+    from reference.check.sampling import sample
+
+    robot = nedyn.load("ur5")
+    engine = reference.engine(engine_name)
+    assert "coriolis_matrix" in engine.derived
+    with engine.load(robot, "native") as instance:
+        record = compare(instance, "coriolis_matrix", sample(robot, 2, 0), "ur5")
+    assert record.status == "agree" and record.max_rel_err <= engine.budget
+    assert record.evidence == {"derived witness": engine.derived["coriolis_matrix"]}
