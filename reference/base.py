@@ -136,6 +136,8 @@ class Instance:
     def __init__(self, engine: Engine, robot, mode: str):
         self.engine, self.robot, self.mode = engine, robot, mode
         self.compared_robot = variant(robot, engine.compared_with)
+        #: how this build differs from the engine's own way, if it does (a derived witness)
+        self.note = None
 
     # -- lifetime ------------------------------------------------------------
 

@@ -30,11 +30,12 @@ canonical: the model built with ``mujoco.MjSpec`` from the Robot: one body per
 joint at the joint placement, a hinge or slide about the joint axis, explicit
 inertial (mass, centre of mass, full inertia), armature; joint offsets added to q.
 
-``MujocoEngine(raw_inertia=True)``, canonical mode: MuJoCo's compiler refuses inertias
-that are not those of real bodies (Corke's Puma 560 has two), but its dynamics take
-any symmetric positive semi-definite tensor; the model is compiled with a unit
-placeholder and the robot's mass, centre of mass and inertia (principal moments and
-axes) are then written into the compiled model, so such robots can be compared.
+Canonical, where MuJoCo's compiler refuses the robot's inertias (not those of real bodies:
+Corke's Puma 560 has two; moving bodies without mass): its dynamics take any symmetric
+positive semi-definite tensor, so the model is compiled with unit placeholders and the
+robot's mass, centre of mass and inertia (principal moments and axes) are then written
+into the compiled model; the records say so (a derived witness). ``MujocoEngine(raw_inertia=True)``
+always builds that way.
 
 ``MujocoEngine(damping=True)`` keeps MuJoCo's damper on, so that its inverse dynamics
 checks nedyn's viscous friction too (URDF damping; G^2 B in the canonical build):
@@ -47,6 +48,8 @@ import re
 
 import numpy as np
 from lxml import etree
+
+from nedyn.inertia_tensor import INERTIA_RTOL
 
 from .base import Ablation, Engine, Instance, Unsupported
 from .urdf_text import body_names, robot_urdf_path, stripped, to_text
@@ -95,9 +98,6 @@ class MujocoEngine(Engine):
                                     f"massless link{'s' if len(dropped) > 1 else ''} {names} (mass below 1e-15, "
                                     "inertia not zero; agrees with fusestatic off)",
                                     {"fusestatic": False}, mode, None, "engine"))
-        out.append(Ablation("the engine's own reading of the file differs from nedyn's (its canonical build, with "
-                            "the robot's inertias written into the compiled model, agrees)",
-                            {"raw_inertia": True}, "canonical", None, "reading"))
         return out
 
     def _open(self, robot, mode):
@@ -113,10 +113,9 @@ class MujocoEngine(Engine):
                 if not self.fusestatic:        # the ablation: keep fixed links as bodies of their own
                     root.insert(0, etree.fromstring('<mujoco><compiler fusestatic="false"/></mujoco>'))
                 model = mujoco.MjModel.from_xml_string(to_text(root))
+                note = None
             else:
-                model = _canonical_spec(mujoco, robot, placeholder=self.raw_inertia).compile()
-                if self.raw_inertia:
-                    _write_inertias(mujoco, model, robot)
+                model, note = _canonical_model(mujoco, robot, self.raw_inertia)
         except ValueError as e:
             raise explain(e, robot.name) from None
         finally:
@@ -127,8 +126,24 @@ class MujocoEngine(Engine):
             off |= mujoco.mjtDisableBit.mjDSBL_DAMPER
         model.opt.disableflags |= int(off)
         instance = MujocoInstance(self, robot, mode, mujoco, model)
-        instance.warnings = warnings
+        instance.warnings, instance.note = warnings, note
         return instance
+
+
+def _canonical_model(mujoco, robot, raw_inertia: bool) -> tuple:
+    """(compiled model, note): built from the Robot; where the compiler refuses its inertias
+    (or raw_inertia), compiled with placeholders and the inertias written in, which the note says."""
+    if not raw_inertia:
+        try:
+            return _canonical_spec(mujoco, robot).compile(), None
+        except ValueError as e:
+            refused = explain(e, robot.name)
+    else:
+        refused = None
+    model = _canonical_spec(mujoco, robot, placeholder=True).compile()
+    _write_inertias(mujoco, model, robot)
+    why = f", since its compiler refuses them ({refused})" if refused else ""
+    return model, f"the robot's inertias written into MuJoCo's compiled model{why}"
 
 
 # MuJoCo adds a fused body's inertia only when its mass is at least mjMINVAL
@@ -163,6 +178,9 @@ def _write_inertias(mujoco, model, robot) -> None:
     for i, name in enumerate(body_names(robot)):
         k = model.body(name).id
         moments, axes = np.linalg.eigh(robot.inertia_com[i])
+        if moments.min() < -INERTIA_RTOL * max(float(np.abs(moments).max()), np.finfo(float).tiny):
+            raise Unsupported(f"MuJoCo cannot hold the inertia of the body of joint {robot.joint_names[i]!r} of "
+                              f"{robot.name}: a principal moment is negative ({moments.tolist()})")
         if np.linalg.det(axes) < 0:
             axes[:, 0] = -axes[:, 0]
         model.body_mass[k] = robot.mass[i]
@@ -206,6 +224,15 @@ class MujocoInstance(Instance):
         self._dof = np.array([model.jnt_dofadr[j.id] for j in joints])
         self._offset = np.asarray(robot.joint_offset) if mode == "canonical" else np.zeros(robot.n)
 
+    def _run(self, step) -> None:
+        """step(model, data), its warnings ("Inertia matrix is too close to singular") kept in
+        self.warnings, not printed nor written to a MUJOCO_LOG.TXT in the working directory."""
+        self.mj.set_mju_user_warning(self.warnings.append)
+        try:
+            step(self.model, self.data)
+        finally:
+            self.mj.set_mju_user_warning(None)
+
     def _set(self, q, qd=None):
         d = self.data
         d.qpos[:] = self.model.qpos0
@@ -219,12 +246,12 @@ class MujocoInstance(Instance):
         self._set(q, qd)
         self.data.qacc[:] = 0.0
         self.data.qacc[self._dof] = qdd
-        self.mj.mj_inverse(self.model, self.data)      # not mj_forward: it would overwrite qacc
+        self._run(self.mj.mj_inverse)      # not mj_forward: it would overwrite qacc
         return self.data.qfrc_inverse[self._dof].copy()
 
     def _bias(self, q, qd):
         self._set(q, qd)
-        self.mj.mj_forward(self.model, self.data)
+        self._run(self.mj.mj_forward)
         return self.data.qfrc_bias[self._dof].copy()
 
     def _gravity(self, q):
@@ -232,7 +259,7 @@ class MujocoInstance(Instance):
 
     def _mass_matrix(self, q):
         self._set(q)
-        self.mj.mj_forward(self.model, self.data)
+        self._run(self.mj.mj_forward)
         M = np.zeros((self.model.nv, self.model.nv))
         self.mj.mj_fullM(self.model, self.data, M)
         return M[np.ix_(self._dof, self._dof)]
@@ -240,7 +267,7 @@ class MujocoInstance(Instance):
     def _forward_dynamics(self, q, qd, u):
         self._set(q, qd)
         self.data.qfrc_applied[self._dof] = u
-        self.mj.mj_forward(self.model, self.data)
+        self._run(self.mj.mj_forward)
         return self.data.qacc[self._dof].copy()
 
     def rk4(self, q0, qd0, u, timestep: float, steps: int) -> tuple:
@@ -252,5 +279,5 @@ class MujocoInstance(Instance):
         self.data.qfrc_applied[self._dof] = u
         self.data.time = 0.0
         for _ in range(steps):
-            self.mj.mj_step(self.model, self.data)
+            self._run(self.mj.mj_step)
         return self.data.qpos[self._qpos] - self._offset, self.data.qvel[self._dof].copy()

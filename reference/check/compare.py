@@ -135,14 +135,17 @@ def compare(instance, quantity: str, s, model: str) -> Record:
             theirs = instance.answer(quantity, s)
         except Unsupported as e:
             return dataclasses.replace(record, status="unsupported", cause=str(e))
+        how = "; ".join(x for x in (instance.engine.derived.get(quantity), instance.note) if x)
         if QUANTITIES[quantity].inverse_of == "inverse_dynamics":     # judged in nedyn's equations
-            return _backward_error_record(record, instance.compared_robot, theirs, s)
+            found = _backward_error_record(record, instance.compared_robot, theirs, s)
+            if how and found.status != "unsupported" and found.cause is None:
+                found = dataclasses.replace(found, evidence={**(found.evidence or {}), "derived witness": how})
+            return found
         ours = QUANTITIES[quantity].evaluate(instance.compared_robot, **s._asdict())
         for who, values in (("nedyn", ours), ("engine", theirs)):   # nedyn's first: no witness vouches for it
             if not np.all(np.isfinite(values)):
                 return _not_finite(record, who, values, s, names)
         found = errors(theirs, ours, s, names)
-        how = instance.engine.derived.get(quantity)
         return dataclasses.replace(record, evidence={"derived witness": how} if how else None, **found)
 
 

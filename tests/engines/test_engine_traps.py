@@ -337,3 +337,22 @@ def test_rtb_c_rne_fault_is_the_toolbox_not_nedyn(tmp_path, convention):
         [(r.key, r.cause) for r in wrong]
     assert all(r.status == "agree" for (e, m, q), r in records.items() if e == "rtb_python" and r.max_rel_err is not None)
     assert not any(r.status == "nedyn-fails" for r in records.values())
+
+
+def test_mujoco_canonical_writes_the_inertias_its_compiler_refuses():
+    """Corke's Puma 560 has inertias MuJoCo's compiler refuses; its dynamics take them once
+    written into the compiled model: a witness that says how it was built."""
+    robot = nedyn.load("puma560")
+    with reference.engine("mujoco").load(robot, "canonical") as instance:
+        assert instance.note.startswith("the robot's inertias written into MuJoCo's compiled model, since its "
+                                        "compiler refuses them (MuJoCo rejects link 'link_q1' of puma560")
+        errors = engine_check.errors(instance, *(np.random.default_rng(2).uniform(-2, 2, (3, 4, 6))))
+    assert max(errors.values()) <= 1e-12, errors
+
+
+def test_mujoco_refuses_an_inertia_with_a_negative_principal_moment(tmp_path):
+    text = BRANCHY.replace('ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.005"',
+                           'ixx="0.01" ixy="0.02" ixz="0" iyy="0.01" iyz="0" izz="0.005"')     # eigenvalue -0.01
+    robot = load_text(tmp_path, text)
+    with pytest.raises(reference.Unsupported, match="MuJoCo cannot hold the inertia of the body of joint 'elbow'"):
+        reference.engine("mujoco").load(robot, "canonical")
