@@ -58,15 +58,26 @@ class FileFindings(NamedTuple):
 
     root: str                 # the base link
     no_inertial: tuple        # moving links without <inertial>: PyBullet gives each 1 kg and unit inertia
+                              # (links rigidly on the fixed base are left out: they move nothing)
     base_inertial: str | None  # the base link, if its <inertial> is rotated: that frame roots the inverse
                                # dynamics with the world transform set to identity, which turns gravity
-    bad_inertia: tuple        # links whose inertia breaks the triangle inequality: PyBullet zeroes it
+    bad_inertia: tuple        # moving links whose inertia breaks the triangle inequality: PyBullet zeroes it
 
 
 def findings(root: etree._Element) -> FileFindings:
     """The links of a stripped URDF that PyBullet reads otherwise than nedyn."""
     links = {el.get("name"): el for el in root.findall("link")}
-    children = {j.find("child").get("link") for j in root.findall("joint")}
+    joints = {j.find("child").get("link"): j for j in root.findall("joint")}
+    children = set(joints)
+    moving = {}                  # link -> whether a movable joint lies between it and the base
+
+    def moves(name, seen=()):
+        if name not in moving:
+            joint = joints.get(name)
+            moving[name] = joint is not None and name not in seen and (
+                joint.get("type") != "fixed" or moves(joint.find("parent").get("link"), seen + (name,)))
+        return moving[name]
+
     no_inertial, base, bad, root = [], None, [], None
     for name, link in links.items():
         inertial = link.find("inertial")
@@ -76,8 +87,9 @@ def findings(root: etree._Element) -> FileFindings:
             rotated = origin is not None and any(float(x) != 0 for x in origin.get("rpy", "0 0 0").split())
             base = name if rotated else None
         elif inertial is None:
-            no_inertial.append(name)
-        elif triangle_inequality_problem(_tensor(inertial)):
+            if moves(name):      # one rigidly on the fixed base moves nothing, whatever its mass
+                no_inertial.append(name)
+        elif moves(name) and triangle_inequality_problem(_tensor(inertial)):
             bad.append(name)
     return FileFindings(root, tuple(no_inertial), base, tuple(bad))
 

@@ -205,6 +205,12 @@ def test_pybullet_link_without_inertial_gets_1_kg_as_written(tmp_path):
     with reference.engine("pybullet").load(robot, "native") as instance:
         assert max(engine_check.errors(instance, *STATE).values()) > 1e-3
     assert_explained(verdicts(tmp_path, BRANCHY), "pybullet", ["link 'tool' (no <inertial>) 1 kg"])
+    # a link without <inertial> rigidly on the fixed base moves nothing: not named
+    on_base = BRANCHY.replace('<link name="tool"/>', '<link name="tool"/><link name="camera"/><joint name="cam" '
+                              'type="fixed"><parent link="base"/><child link="camera"/></joint>')
+    records = verdicts(tmp_path, on_base, name="on_base.urdf")
+    assert_explained(records, "pybullet", ["link 'tool' (no <inertial>) 1 kg"])
+    assert not any("camera" in (r.cause or "") for r in records.values())
 
 
 ROTATED_BASE = BRANCHY.replace('<link name="tool"/>', '<link name="tool"><inertial><mass value="0"/><inertia ixx="0" '
