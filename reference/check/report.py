@@ -169,7 +169,8 @@ def write_report(results, folder: str, command: list) -> str:
     import jinja2
 
     env = jinja2.Environment(loader=jinja2.PackageLoader("reference.check", "templates"),
-                             autoescape=True, undefined=jinja2.StrictUndefined)   # file text (link names, causes) is never markup
+                             autoescape=True,        # file text (link names, causes) is never markup
+                             undefined=jinja2.StrictUndefined)
     os.makedirs(folder, exist_ok=True)
     versions = output.versions()
     records = output.records_of(results)
