@@ -40,7 +40,7 @@ def _parser() -> tuple:
     ev = sub.add_parser("eval", help="evaluate one term of the dynamic model at one state")
     ev.add_argument("model", metavar="MODEL", help="a built-in name or a path")
     ev.add_argument("quantity", metavar="QUANTITY",
-                    help="; ".join(f"{q.name} (nedyn.{q.function.__name__}): {q.description}"
+                    help="; ".join(f"{q.name} ({q.call}): {q.description}"
                                    for q in QUANTITIES.values()))
     ev.add_argument("--pose", metavar="NAME", help="take q from the model's named pose")
     for name, what in _STATE_HELP.items():

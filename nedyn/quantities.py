@@ -40,8 +40,13 @@ class Quantity:
 
     @property
     def function_name(self) -> str:
-        """The name of the nedyn function, ``nedyn.<function_name>``."""
+        """The name of the public nedyn function, ``nedyn.<function_name>``."""
         return getattr(self.function, "public_name", self.function.__name__)
+
+    @property
+    def call(self) -> str:
+        """How a user calls it: ``nedyn.inertia``, ``nedyn.coriolis_matrix(..., method="christoffel")``."""
+        return f"nedyn.{self.function_name}" + getattr(self.function, "public_call", "")
 
     def evaluate(self, robot, **states):
         """nedyn's value at the states (arrays named as in ``inputs``; others are ignored)."""
@@ -52,7 +57,7 @@ def _christoffel(robot, q, qd):
     return factorisation.coriolis_matrix(robot, q, qd, method="christoffel")
 
 
-_christoffel.public_name = 'coriolis_matrix(..., method="christoffel")'
+_christoffel.public_name, _christoffel.public_call = "coriolis_matrix", '(..., method="christoffel")'
 
 _TABLE = (
     Quantity("inverse_dynamics", dynamics.ne, ("q", "qd", "qdd"),
@@ -76,6 +81,6 @@ def by_name(name: str) -> Quantity:
     if name in QUANTITIES:
         return QUANTITIES[name]
     for q in _TABLE:
-        if q.function.__name__ == name:
+        if q.function_name == name:
             return q
     raise ValueError(f"unknown quantity {name!r} (quantities: {', '.join(QUANTITIES)})")

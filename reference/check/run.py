@@ -39,28 +39,42 @@ class ModelResult(NamedTuple):
 VANISHES = 100.0
 
 
-def _diagnose(record: Record, case: Case) -> Record:
-    """Try the known causes on a disagreeing record; the first that makes it vanish is its cause."""
-    before = record.max_rel_err
-    engine_class = registry.engine_class(record.engine)
-    for cause, options, mode, compared, explains in ablations(engine_class(), case.robot, record.mode):
+def _diagnose(found: list, case: Case, engine, mode: str) -> list:
+    """Try the known causes, in order, on the disagreeing records of one engine and mode:
+    each rebuild once for all of them; the first that makes a record's disagreement vanish
+    is its cause."""
+    pending = {k for k, r in enumerate(found) if r.disagrees and r.cause is None}
+    out = list(found)
+    engine_class = type(engine)
+    for cause, options, rebuild_mode, compared, explains in ablations(engine, case.robot, mode) if pending else ():
         try:
-            with engine_class(**options).load(case.robot, mode) as instance:
+            with engine_class(**options).load(case.robot, rebuild_mode) as instance:
                 if compared is not None:
                     instance.compared_robot = variant(case.robot, compared)
-                after = compare(instance, record.quantity, case.states, record.model)
+                afters = {k: compare(instance, found[k].quantity, case.states, found[k].model) for k in pending}
         except Unsupported:
             continue
-        # the disagreement vanishes: back within the budget, and by a factor of 100 at least
-        if after.status != "unsupported" and not after.disagrees and after.max_rel_err <= before / VANISHES:
-            rebuilt = f"{record.engine} {mode}" + (f" with {options}" if options else "")
-            if compared is not None:
-                rebuilt += (", compared with nedyn's reading of the file as the engine changed it" if callable(compared)
-                            else f", compared with robot.{compared}()")
-            return dataclasses.replace(record, cause=f"{cause}: {before:.2g} -> {after.max_rel_err:.2g}", evidence={
-                **(record.evidence or {}), "before": before, "after": after.max_rel_err, "explains": explains,
-                "rebuilt": rebuilt})
-    return record
+        for k, after in afters.items():
+            before = found[k].max_rel_err
+            # the disagreement vanishes: back within the budget, and by a factor of 100 at least
+            if after.status != "unsupported" and not after.disagrees and after.max_rel_err <= before / VANISHES:
+                out[k] = _explained(found[k], cause, options, rebuild_mode, compared, explains, after)
+                pending.discard(k)
+        if not pending:
+            break
+    return out
+
+
+def _explained(record: Record, cause: str, options: dict, mode: str, compared, explains: str, after: Record) -> Record:
+    """The record with the cause an ablation found, and its evidence."""
+    rebuilt = f"{record.engine} {mode}" + (f" with {options}" if options else "")
+    if compared is not None:
+        rebuilt += (", compared with nedyn's reading of the file as the engine changed it" if callable(compared)
+                    else f", compared with robot.{compared}()")
+    before = record.max_rel_err
+    return dataclasses.replace(record, cause=f"{cause}: {before:.2g} -> {after.max_rel_err:.2g}", evidence={
+        **(record.evidence or {}), "before": before, "after": after.max_rel_err, "explains": explains,
+        "rebuilt": rebuilt})
 
 
 def engine_records(case: Case, engine_name: str, modes: tuple) -> list:
@@ -77,7 +91,7 @@ def engine_records(case: Case, engine_name: str, modes: tuple) -> list:
             continue
         with instance:
             found = [compare(instance, q, case.states, case.label) for q in QUANTITIES]
-        records += [_diagnose(r, case) if r.disagrees and r.cause is None else r for r in found]
+        records += _diagnose(found, case, engine, mode)
     return records
 
 

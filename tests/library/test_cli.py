@@ -55,6 +55,7 @@ def test_eval_inertia_prints_the_matrix(capsys):
     (["eval", "puma560", "gravity"], "--pose NAME or --q"),
     (["eval", "puma560", "gravity", "--pose", "qn", "--no-gravity"], "apply to the quantity 'inverse_dynamics' only"),
     (["eval", "puma560", "ne", "--q", "a", "0", "0", "0", "0", "0"], "--q: could not convert"),
+    (["eval", "planar2r", "_christoffel", "--q", "0", "0"], "unknown quantity '_christoffel'"),
     (["info", "nonexistent"], "unknown model 'nonexistent'"),
     (["info", "/no/such/robot.toml"], "/no/such/robot.toml: no such file"),
 ])
