@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
 import os
 import platform
 import statistics
@@ -197,14 +198,21 @@ def dgemm_one_thread(repeat: int) -> list | None:
 def former_kernel(revision: str):
     """The newton_euler module of revision (and the modules it calls), from git, in a
     temporary package; None if git cannot show it."""
-    names = ("newton_euler", "ne_steps", "vec3", "drives", "jit", "robot")
+    names = ("newton_euler", "ne_steps", "vec3", "drives", "jit", "robot", "trig")   # trig: since issue 14
+
+    def show_file(commit: str, name: str) -> str | None:
+        shown = subprocess.run(["git", "show", f"{commit}:nedyn/{name}.py"], cwd=ROOT, capture_output=True, text=True)
+        return shown.stdout if shown.returncode == 0 else None
+
     try:
         commit = subprocess.run(["git", "rev-parse", revision], cwd=ROOT, capture_output=True, text=True,
                                 check=True).stdout.strip()
-        sources = {name: subprocess.run(["git", "show", f"{commit}:nedyn/{name}.py"], cwd=ROOT, capture_output=True,
-                                        text=True, check=True).stdout for name in names}
+        sources = {name: show_file(commit, name) for name in names}
     except (subprocess.SubprocessError, OSError):
         return None, None
+    sources = {name: text for name, text in sources.items() if text is not None}
+    if "newton_euler" not in sources:
+        return None, commit
     if sources["newton_euler"] == Path(newton_euler.__file__).read_text():
         return None, commit
     package = f"nedyn_former_{commit[:12]}"
@@ -221,21 +229,22 @@ def former_kernel(revision: str):
 
 # -- the figures ----------------------------------------------------------------------
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer repeats and calls")
-    parser.add_argument("--repeat", type=int, default=None, help="repeats of each figure (default 9, quick 3)")
-    parser.add_argument("--former", default="HEAD", help="the revision whose kernel is the former one (default HEAD)")
-    args = parser.parse_args()
-    repeat = args.repeat or (3 if args.quick else 9)
-    scale = 0.25 if args.quick else 1.0
+def header() -> None:
+    """The machine and the versions the figures are measured with."""
+    import numba
     import pinocchio as pin
 
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores ({newton_euler.max_threads()} usable), "
           f"{platform.platform()}; load average {os.getloadavg()[0]:.2f}")
-    import numba
     print(f"versions: python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
           f"pinocchio {pin.__version__}; CHUNK {newton_euler.CHUNK}, PARALLEL_WORK {newton_euler.PARALLEL_WORK}")
+
+
+def figures(repeat: int, scale: float, former_revision: str | None) -> None:
+    """Print the kernel's figures: repeat repeats of each, calls scaled by scale (1 full,
+    0.25 quick); the former kernel of former_revision too, unless None."""
+    import pinocchio as pin
+
     print(f"each figure: best (spread of the median) of {repeat} repeats; ratio = peer / nedyn (above 1: nedyn "
           "faster), from the bests and from the medians\n")
 
@@ -296,18 +305,22 @@ def main() -> None:
                                  number, repeat)
         show(f"ne, one state {label} (puma560)", ours, "pinocchio.rnea", theirs)
 
-    former, commit = former_kernel(args.former)
+    if former_revision is None:
+        return
+    former, commit = former_kernel(former_revision)
     print()
     if former is None:
-        print(f"  former kernel: revision {args.former} ({commit or 'no git'}) has this tree's newton_euler.py or "
-              "cannot be shown; give --former REV")
+        print(f"  former kernel: revision {former_revision} ({commit or 'no git'}) has this tree's newton_euler.py "
+              "or cannot be shown; give --former REV")
         return
+    former_threads = ({"threads": 1} if "threads" in inspect.signature(former.ne_alpha).parameters else {})
     print(f"  former kernel: newton_euler.py of {commit[:10]} (nedyn/ modules from git), against this tree")
     for name in ("ur5", "talos_reduced"):
         robot = nedyn.load(name).rigid_body()
         Q, QD, QDD = rng.uniform(-1, 1, (3, batch, robot.n))
         number = max(1, int(5 * scale))
-        old, new_1, new = alternate([lambda: former.ne_alpha(robot, Q, QD, QDD, motor_inertia=True, friction=True),
+        old, new_1, new = alternate([lambda: former.ne_alpha(robot, Q, QD, QDD, motor_inertia=True, friction=True,
+                                                                **former_threads),
                                      lambda: newton_euler.ne_alpha(robot, Q, QD, QDD, motor_inertia=True,
                                                                    friction=True, threads=1),
                                      lambda: newton_euler.ne_alpha(robot, Q, QD, QDD, motor_inertia=True,
@@ -323,6 +336,16 @@ def main() -> None:
                                                       motor_inertia=True, friction=True)[0]],
                              max(100, int(20_000 * scale)), repeat)
     show("ne, one state (n,) (puma560)", ours, "former: ne_alpha of (1, n) reshapes", theirs)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats and calls")
+    parser.add_argument("--repeat", type=int, default=None, help="repeats of each figure (default 9, quick 3)")
+    parser.add_argument("--former", default="HEAD", help="the revision whose kernel is the former one (default HEAD)")
+    args = parser.parse_args()
+    header()
+    figures(args.repeat or (3 if args.quick else 9), 0.25 if args.quick else 1.0, args.former)
     print(f"\nload average at the end {os.getloadavg()[0]:.2f}")
 
 

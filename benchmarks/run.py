@@ -1,87 +1,64 @@
-"""nedyn's performance, measured as ratios against the compiled engines in one run.
+"""nedyn's performance against the compiled engines, every figure in one run.
 
-    python benchmarks/run.py [--quick] [--harness]
+    python benchmarks/run.py [--quick] [--repeat R] [--harness] [--former REV]
 
-Prints one table: each figure, the peer it is measured against, and the ratio
-(peer time / nedyn time: above 1, nedyn is faster), with the machine and the versions.
-Timings are the best of several repeats (the machine is shared and noisy); never use
-them as pass/fail tests. See benchmarks/README.md for the latest table.
+Prints, in one process, with the machine, the versions and the load average:
+
+1. the NE kernel (``benchmarks/kernel.py``): ``nedyn.ne`` over 10,000 states of the UR5
+   and Talos reduced against ``pinocchio.rneaInParallel`` with 2 threads; the kernel's
+   GFLOP/s (flops counted) against a numpy DGEMM measured in this run, with all threads
+   and with one; one ``ne`` call on the Puma 560 against ``pinocchio.rnea``, (n,) and
+   (1, n) inputs; with --former REV, the kernel of revision REV too;
+2. the model terms (``benchmarks/terms.py``): ``inertia``, ``coriolis_matrix`` (Christoffel)
+   and ``accel`` over 1,000 states against Pinocchio's crba, computeCoriolisMatrix and aba
+   in a Python loop, and against the lecture's NE methods;
+3. the toolbox: one ``ne`` and one ``coriolis_matrix`` on the Puma 560 against
+   roboticstoolbox-python's ``rne`` (C) and ``coriolis``;
+4. the memory of ``ne`` over 100,000 states of Talos reduced;
+5. with --harness, the README's main command (``nedyn check --jobs 2 --report``) timed.
+
+Each figure is the best of R repeats with its spread; ratio = peer time / nedyn time
+(above 1, nedyn is faster). The machine is shared and noisy: read ratios within one run,
+never across runs, and never use them as pass/fail tests. It needs the test extra
+(``pip install -e ".[test]"``), which brings numba and the engines.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
-import platform
+import statistics
 import subprocess
 import sys
+import tempfile
 import time
-import timeit
 import tracemalloc
+from pathlib import Path
 
 import numpy as np
 
-import nedyn
-import reference
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import kernel  # noqa: E402  (benchmarks/kernel.py)
+import terms  # noqa: E402  (benchmarks/terms.py)
+
+import nedyn  # noqa: E402
 
 
-def best(fn, number: int, repeat: int = 5) -> float:
-    """Seconds per call, best of repeat runs of number calls."""
-    return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
-
-
-def pin_model(robot):
-    with reference.engine("pinocchio").load(robot, "canonical") as instance:
-        return instance.model
-
-
-def rows(quick: bool):
-    import pinocchio as pin
+def toolbox(repeat: int, scale: float) -> None:
+    """One state of the Puma 560 against roboticstoolbox-python."""
     import roboticstoolbox as rtb
-
-    scale = 0.2 if quick else 1.0
-    out = []
-    rng = np.random.default_rng(0)
-    for name in ("ur5", "talos_reduced"):
-        robot = nedyn.load(name).rigid_body()
-        model = pin_model(robot)
-        data = model.createData()
-        batch = 10_000
-        Q, QD, QDD = rng.uniform(-1, 1, (3, batch, robot.n))
-        t_batch = best(lambda: nedyn.ne(robot, Q, QD, QDD), 1, 3) / batch
-        k = int(2000 * scale)
-        t_loop = best(lambda: [pin.rnea(model, data, Q[i], QD[i], QDD[i]) for i in range(k)], 1, 3) / k
-        out.append((f"ne, batch of 10,000, per state ({name}, {robot.n} joints)", t_batch,
-                    "pinocchio.rnea in a Python loop", t_loop))
-        pool = pin.ModelPool(model, 2)
-        tau = np.zeros((model.nv, batch))
-        QT, QDT, QDDT = (np.asfortranarray(x.T) for x in (Q, QD, QDD))
-        t_par = best(lambda: pin.rneaInParallel(2, pool, QT, QDT, QDDT, tau), 1, 3) / batch
-        out.append((f"ne, batch of 10,000, per state ({name})", t_batch, "pinocchio.rneaInParallel, 2 threads", t_par))
-        for label, ours, theirs, peer in (
-            ("inertia", lambda: nedyn.inertia(robot, Q[:1000]), lambda i: pin.crba(model, data, Q[i]), "crba"),
-            ("coriolis_matrix", lambda: nedyn.coriolis_matrix(robot, Q[:1000], QD[:1000], method="christoffel"),
-             lambda i: pin.computeCoriolisMatrix(model, data, Q[i], QD[i]), "computeCoriolisMatrix"),
-            ("accel", lambda: nedyn.accel(robot, Q[:1000], QD[:1000], QDD[:1000]),
-             lambda i: pin.aba(model, data, Q[i], QD[i], QDD[i]), "aba"),
-        ):
-            t_ours = best(ours, 1, 3) / 1000
-            t_theirs = best(lambda: [theirs(i) for i in range(k)], 1, 3) / k
-            out.append((f"{label}, batch of 1,000, per state ({name})", t_ours, f"pinocchio.{peer} in a loop", t_theirs))
 
     puma = nedyn.load("puma560")
     p560 = rtb.models.DH.Puma560()
-    q, qd, qdd = puma.poses["qn"], np.full(6, 0.3), np.full(6, 0.2)
-    number = int(2000 * scale)
-    t_one = best(lambda: nedyn.ne(puma, q, qd, qdd), number)
-    out.append(("ne, one state (puma560)", t_one, "roboticstoolbox rne (C)", best(lambda: p560.rne(q, qd, qdd), number)))
-    model = pin_model(puma.without_friction())
-    data = model.createData()
-    out.append(("ne, one state (puma560)", t_one, "pinocchio.rnea", best(lambda: pin.rnea(model, data, q, qd, qdd), number)))
-    t_c = best(lambda: nedyn.coriolis_matrix(puma, q, qd), max(20, number // 10))
-    out.append(("coriolis_matrix, one state (puma560)", t_c, "roboticstoolbox coriolis",
-                best(lambda: p560.coriolis(q, qd), max(5, number // 100), 3)))
-    return out
+    q, qd, qdd = np.array(puma.poses["qn"]), np.full(6, 0.3), np.full(6, 0.2)
+    number = max(100, int(5000 * scale))
+    ours, theirs = kernel.alternate([lambda: nedyn.ne(puma, q, qd, qdd), lambda: p560.rne(q, qd, qdd)], number,
+                                    repeat)
+    kernel.show("ne, one state (puma560)", ours, "roboticstoolbox rne (C)", theirs)
+    ours, theirs = kernel.alternate([lambda: nedyn.coriolis_matrix(puma, q, qd), lambda: p560.coriolis(q, qd)],
+                                    max(2, int(20 * scale)), repeat)
+    kernel.show("coriolis_matrix, one state (puma560)", ours, "roboticstoolbox coriolis", theirs)
 
 
 def memory(batch: int) -> tuple:
@@ -95,30 +72,47 @@ def memory(batch: int) -> tuple:
     return peak, Q.nbytes * 3 + u.nbytes
 
 
-def harness() -> float:
-    start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "nedyn", "check", "--jobs", "2"], check=False, capture_output=True)
-    return time.perf_counter() - start
+def harness(repeat: int) -> list:
+    """Seconds of the README's main command, each run into a fresh report folder."""
+    times = []
+    with tempfile.TemporaryDirectory(prefix="nedyn-benchmark-") as folder:
+        for k in range(repeat):
+            start = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "nedyn", "check", "--jobs", "2", "--report",
+                            str(Path(folder) / f"report-{k}")], check=False, capture_output=True)
+            times.append(time.perf_counter() - start)
+    return times
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer repeats (a rough table in ~30 s)")
-    parser.add_argument("--harness", action="store_true", help="also time the default nedyn check run")
+    parser.add_argument("--quick", action="store_true", help="fewer repeats and calls (a rough table in ~1 min)")
+    parser.add_argument("--repeat", type=int, default=None, help="repeats of each figure (default 9, quick 3)")
+    parser.add_argument("--harness", action="store_true", help="also time the README's main command (twice)")
+    parser.add_argument("--former", default=None, metavar="REV",
+                        help="also time the NE kernel of git revision REV against this tree's")
     args = parser.parse_args()
+    repeat = args.repeat or (3 if args.quick else 9)
+    scale = 0.25 if args.quick else 1.0
     from reference.check import output
-    versions = output.versions()
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}")
-    print("versions: " + ", ".join(f"{k} {v}" for k, v in versions.items()))
-    print()
-    print(f"{'figure':<58} {'nedyn':>10}   {'peer':<38} {'peer':>10} {'ratio':>7}")
-    for label, ours, peer, theirs in rows(args.quick):
-        print(f"{label:<58} {ours * 1e6:>8.2f}us   {peer:<38} {theirs * 1e6:>8.2f}us {theirs / ours:>7.2f}")
+
+    kernel.header()
+    print("engines: " + ", ".join(f"{k} {v}" for k, v in output.versions().items()))
+    print("\n== 1. the NE kernel ==")
+    kernel.figures(repeat, scale, args.former)
+    print("\n== 2. the model terms, batch of 1,000 ==")
+    terms.section(1000, repeat)
+    print("\n== 3. one state against the toolbox ==")
+    print(f"  {'figure':<44} {'nedyn':>10}        {'peer':<34} {'peer':>10}          {'ratio':>6} {'median':>6}")
+    toolbox(repeat, scale)
     peak, io = memory(100_000)
-    print(f"\nmemory, ne over 100,000 states of talos_reduced: peak {peak / 2**20:.0f} MiB, "
+    print(f"\n== 4. memory ==\n  ne over 100,000 states of talos_reduced: peak {peak / 2**20:.0f} MiB, "
           f"inputs and output {io / 2**20:.0f} MiB, ratio {peak / io:.1f}")
     if args.harness:
-        print(f"harness: nedyn check --jobs 2 on the default set took {harness():.1f} s")
+        times = harness(2)
+        print(f"\n== 5. the README's main command ==\n  nedyn check --jobs 2 --report DIR: {min(times):.1f} s best, "
+              f"{statistics.median(times):.1f} s median of {len(times)}")
+    print(f"\nload average at the end {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":

@@ -12,8 +12,8 @@ For the UR5 and Talos reduced (32 joints, a tree), at B states: the per-state ti
   ``coriolis_matrix(method="christoffel_ne")`` (2n + 1), and the former accel (NE-column
   M and numpy's batched solve), vs the new ones (on the NE kernel in the tree).
 
-nedyn runs on one thread (NEDYN_NUM_THREADS=1 unless set otherwise), as the Pinocchio
-loop does.
+nedyn runs on one thread (NEDYN_NUM_THREADS=1 while the figures run, unless set
+otherwise; the kernel reads it at call time), as the Pinocchio loop does.
 
 ratio = reference time / nedyn time (above 1, nedyn is faster; for the last rows, the
 speed-up). Each time is the best of --repeat repeats, each repeat long enough (>= 20 ms)
@@ -31,11 +31,9 @@ import timeit
 
 import numpy as np
 
-os.environ.setdefault("NEDYN_NUM_THREADS", "1")     # one thread, as the Pinocchio loop (read at call time)
-
-import nedyn  # noqa: E402
-import reference  # noqa: E402
-from nedyn import composite  # noqa: E402
+import nedyn
+import reference
+from nedyn import composite
 
 
 def timed(fn, per_call: int, repeat: int) -> tuple:
@@ -97,6 +95,28 @@ def rows(name: str, batch: int, repeat: int):
           + ", ".join(f"{k} {v:.1e}" for k, v in checks.items()))
 
 
+def section(batch: int, repeat: int) -> None:
+    """Print the model terms' table, nedyn on one thread (NEDYN_NUM_THREADS=1 while it runs,
+    unless the caller set it)."""
+    previous = os.environ.get("NEDYN_NUM_THREADS")
+    os.environ["NEDYN_NUM_THREADS"] = previous or "1"
+    try:
+        print(f"numba: {'on' if composite.COMPILED else 'off'}; NEDYN_NUM_THREADS={os.environ['NEDYN_NUM_THREADS']}; "
+              f"batch {batch}; best of {repeat} repeats; times per state")
+        table = []
+        for name in ("ur5", "talos_reduced"):
+            table.extend(rows(name, batch, repeat))
+    finally:
+        if previous is None:
+            del os.environ["NEDYN_NUM_THREADS"]
+    print()
+    print(f"  {'nedyn figure':<54} {'nedyn':>9} {'spread':>7}   {'reference':<40} {'time':>9} {'spread':>7} "
+          f"{'ratio':>7}")
+    for label, (ours, our_spread), peer, (theirs, their_spread) in table:
+        print(f"  {label:<54} {ours * 1e6:>7.2f}us {our_spread:>6.0%}   {peer:<40} {theirs * 1e6:>7.2f}us "
+              f"{their_spread:>6.0%} {theirs / ours:>7.2f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--batch", type=int, default=1000, help="states per call (default 1000)")
@@ -105,17 +125,7 @@ def main() -> None:
     from reference.check import output
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}")
     print("versions: " + ", ".join(f"{k} {v}" for k, v in output.versions().items()))
-    print(f"numba: {'on' if composite.COMPILED else 'off'}; NEDYN_NUM_THREADS={os.environ['NEDYN_NUM_THREADS']}; "
-          f"batch {args.batch}; "
-          f"best of {args.repeat} repeats; times per state")
-    table = []
-    for name in ("ur5", "talos_reduced"):
-        table.extend(rows(name, args.batch, args.repeat))
-    print()
-    print(f"{'nedyn figure':<56} {'nedyn':>9} {'spread':>7}   {'reference':<40} {'time':>9} {'spread':>7} {'ratio':>7}")
-    for label, (ours, our_spread), peer, (theirs, their_spread) in table:
-        print(f"{label:<56} {ours * 1e6:>7.2f}us {our_spread:>6.0%}   {peer:<40} {theirs * 1e6:>7.2f}us "
-              f"{their_spread:>6.0%} {theirs / ours:>7.2f}")
+    section(args.batch, args.repeat)
 
 
 if __name__ == "__main__":

@@ -51,7 +51,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import spatial, vec3 as v3
+from . import spatial, trig, vec3 as v3
 from .jit import AVAILABLE as COMPILED, compiled, jitable
 from .robot import PRISMATIC, Robot
 
@@ -184,11 +184,12 @@ def _rodrigues_row(R_row, A_row, B_row, s, versine):
 # -- the algorithm, one state (or a batch on the trailing axis) ----------------------
 
 @jitable
-def _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, q, qd, want_m, want_c,
-           M, C, pose, motion, composite):
+def _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, q, sin_theta, cos_theta, qd,
+           want_m, want_c, M, C, pose, motion, composite):
     """M(q) (if want_m) and the Christoffel C(q, qd) (if want_c) of one state, into M, C (n, n).
 
-    q, qd: the state, indexed q[i] (rad or m, per second); pose (n, 15), motion (n, 18),
+    q, qd: the state, indexed q[i] (rad or m, per second); sin_theta, cos_theta: the sine and
+    cosine of q + joint_offset (``nedyn.trig``, computed for the batch beforehand, vectorised); pose (n, 15), motion (n, 18),
     composite (n, 25): scratch. M in kg m^2 (kg, kg m), C in kg m^2 / s (and so on).
     Spatial quantities of body i: base-frame axes, about the body origin p_i (``nedyn.spatial``).
     """
@@ -209,7 +210,7 @@ def _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, q
             offset = v3.add(offset, v3.scale(theta, z))
             S = (v3.ZERO, z)
         else:                       # R_parent_joint Rot(z, theta), Rodrigues: 1 + sin [z]x + (1 - cos) [z]x^2
-            s, versine = np.sin(theta), 1.0 - np.cos(theta)
+            s, versine = sin_theta[i], 1.0 - cos_theta[i]
             A, B = _constant_matrix(matrices, i, 1), _constant_matrix(matrices, i, 2)
             R_parent_body = (_rodrigues_row(R_parent_body[0], A[0], B[0], s, versine),
                              _rodrigues_row(R_parent_body[1], A[1], B[1], s, versine),
@@ -350,30 +351,43 @@ def _batch_terms(c: CompositeConstants, q, qd, want_m: bool, want_c: bool):
     dtype = np.result_type(q, qd, float)
     M = np.empty((B, n, n) if want_m else (1, n, n), dtype)
     C = np.empty((B, n, n) if want_c else (1, n, n), dtype)
-    _terms(*c, q.T, qd.T, want_m, want_c, M.transpose(1, 2, 0), C.transpose(1, 2, 0), *_scratch(n, (B,), dtype))
+    sin_theta, cos_theta = trig.sincos(q.T + c.joint_offset[:, None])
+    _terms(*c, q.T, sin_theta, cos_theta, qd.T, want_m, want_c, M.transpose(1, 2, 0), C.transpose(1, 2, 0),
+           *_scratch(n, (B,), dtype))
     return M, C
 
 
+@jitable(inline=True)
+def _joint_sincos(Q, joint_offset):
+    """sin and cos of Q + joint_offset, shape (B, n) each, in one vectorised pass (compiled code)."""
+    theta = Q + joint_offset
+    SIN, COS = np.empty_like(theta), np.empty_like(theta)
+    trig.sincos_into(theta.ravel(), SIN.ravel(), COS.ravel())
+    return SIN, COS
+
+
 if COMPILED:
-    @compiled(v3, spatial)
+    @compiled(v3, spatial, trig)
     def _terms_over_states(parent, prismatic, matrices, vectors, mass, joint_offset, armature, Q, QD,
                            want_m, want_c, M, C):
         """The compiled driver: ``_terms`` on scalars, one state after the other."""
         B, n = Q.shape
         pose, motion, composite = np.empty((n, _POSE)), np.empty((n, _MOTION)), np.empty((n, _COMPOSITE))
+        SIN, COS = _joint_sincos(Q, joint_offset)
         for k in range(B):
-            _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, Q[k], QD[k], want_m, want_c,
-                   M[k] if want_m else M[0], C[k] if want_c else C[0], pose, motion, composite)
+            _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, Q[k], SIN[k], COS[k], QD[k],
+                   want_m, want_c, M[k] if want_m else M[0], C[k] if want_c else C[0], pose, motion, composite)
 
-    @compiled(v3, spatial)
+    @compiled(v3, spatial, trig)
     def _accel_over_states(parent, prismatic, matrices, vectors, mass, joint_offset, armature, Q, RHS, out, failed):
         """The compiled forward dynamics: M by ``_terms``, ``factor``, ``solve``, state by state."""
         B, n = Q.shape
         pose, motion, composite = np.empty((n, _POSE)), np.empty((n, _MOTION)), np.empty((n, _COMPOSITE))
         M, b = np.empty((n, n)), np.empty(n)
+        SIN, COS = _joint_sincos(Q, joint_offset)
         for k in range(B):
-            _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, Q[k], Q[k], True, False,
-                   M, M, pose, motion, composite)
+            _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, Q[k], SIN[k], COS[k], Q[k],
+                   True, False, M, M, pose, motion, composite)
             failed[k] = factor(parent, M)
             b[:] = RHS[k]
             solve(parent, M, b, out[k])

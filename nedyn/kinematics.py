@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import states
+from . import states, trig
 from .robot import PRISMATIC, Robot
 
 
@@ -16,7 +16,8 @@ def joint_motion(axis: np.ndarray, prismatic: bool, theta: np.ndarray) -> np.nda
         T[..., 0, 0] = T[..., 1, 1] = T[..., 2, 2] = 1.0
         T[..., :3, 3] = theta[..., None] * axis
         return T
-    c, s = np.cos(theta)[..., None, None], np.sin(theta)[..., None, None]
+    s, c = trig.sincos(theta)
+    c, s = c[..., None, None], s[..., None, None]
     ux = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
     T[..., :3, :3] = c * np.eye(3) + s * ux + (1 - c) * np.outer(axis, axis)
     return T

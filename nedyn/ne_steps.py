@@ -40,7 +40,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import vec3 as v3
+from . import trig, vec3 as v3
 from .jit import jitable
 from .robot import PRISMATIC, Robot
 
@@ -132,7 +132,8 @@ def joint_motion(prismatic, p_parent_joint, axis_in_parent, theta):
     parent frame and c, s the cosine and sine of a revolute angle (1 and 0 if prismatic)."""
     if prismatic:
         return v3.add(p_parent_joint, v3.scale(theta, axis_in_parent)), 1.0, 0.0
-    return p_parent_joint, np.cos(theta), np.sin(theta)
+    s, c = trig.sincos(theta)
+    return p_parent_joint, c, s
 
 
 @jitable

@@ -41,7 +41,7 @@ import weakref
 
 import numpy as np
 
-from . import drives, ne_steps, vec3 as v3
+from . import drives, ne_steps, trig, vec3 as v3
 from .drives import DriveConstants
 from .jit import AVAILABLE as COMPILED, compiled, jitable
 from .ne_steps import (PACK_AXIS, PACK_AXIS_IN_PARENT, PACK_COM, PACK_INERTIA, PACK_MASS, PACK_OFFSET, PACK_P,
@@ -317,8 +317,7 @@ _F, _MU = 12, 15                       # force and moment from the children (and
 _U = 18                                # the joint force
 _THETA, _QD, _QDD, _QDR = 19, 20, 21, 22
 _R, _COS, _SIN = 23, 26, 27            # the body origin in the parent frame (prismatic joints); cos, sin (revolute)
-_SINK = 28                             # written, never read
-_ROWS = 29
+_ROWS = 28
 
 
 @jitable
@@ -363,16 +362,16 @@ def _forward(prismatic, plain, m, own, par, R, axis, r_joint, axis_in_parent):
             r, c, s = ne_steps.joint_motion(True, r_joint, axis_in_parent, own[_ix(_THETA, k)])
             _set(own, _R, k, r)
     else:
-        # cos and sin of libm, in a loop of their own; the ordered sum keeps the compiler from
-        # vectorising it (numba with SVML would then call SVML's vector sin and cos, whose last
-        # bits differ from libm's, which numpy uses)
-        check = 0.0
+        # cos and sin by nedyn.trig (as joint_motion has them), vectorised; then libm's for
+        # the rare angles outside the reduction's range
         for k in range(m):
-            r, c, s = ne_steps.joint_motion(False, r_joint, axis_in_parent, own[_ix(_THETA, k)])
+            s, c = trig.sincos_reduced(own[_ix(_THETA, k)])
             own[_ix(_COS, k)] = c
             own[_ix(_SIN, k)] = s
-            check += c
-        own[_ix(_SINK, 0)] = check
+        for k in range(m):
+            s, c = trig.sincos_fixup(own[_ix(_THETA, k)], own[_ix(_SIN, k)], own[_ix(_COS, k)])
+            own[_ix(_COS, k)] = c
+            own[_ix(_SIN, k)] = s
     for k in range(m):
         if prismatic:
             r, c, s = _get(own, _R, k), 1.0, 0.0
@@ -433,7 +432,7 @@ _FORWARD_P, _BACKWARD_P = _specialise(True, False)        # prismatic, with qdr
 
 
 if COMPILED:
-    @compiled(v3, drives, ne_steps, nogil=True)
+    @compiled(v3, drives, ne_steps, trig, nogil=True)
     def _kernel(topology, packed, drive, a_base, Q, QD, QDD, QDR, plain, wrench_body, T_body_frame, W, out,
                 start, stop):
         """The compiled kernel: states start..stop-1 of the batch, CHUNK at a time."""
@@ -498,7 +497,7 @@ if COMPILED:
                 for k in range(m):
                     out[np.uint64(k0 + k), i] = row[_ix(_U, k)]
 
-    @compiled(v3, drives, ne_steps, nogil=True, forceinline=True)   # the steps inlined: no calls
+    @compiled(v3, drives, ne_steps, trig, nogil=True, forceinline=True)   # the steps inlined: no calls
     def _one_state(pack, q, qd, qdd, out):
         """The plain NE of one state with drives: q, qd, qdd, out hold n values each (any
         shape); pack is a one-state pack (``_one_state_pack``)."""
