@@ -9,18 +9,24 @@ from .catalogue import catalogue
 from .dh import robot_from_dh
 from .dh_toml import read_dh_toml
 from .errors import ModelError
-from .robot import Robot
+from .robot import BASE_TYPES, FIXED, Robot
 
 
-def _read_urdf(path: Path, source: str = "") -> Robot:
+def _read_urdf(path: Path, source: str = "", base: str = FIXED) -> Robot:
     # imported here: yourdfpy takes half a second to import, DH users need not pay it
     from .urdf import read_urdf
     from .urdf_tree import robot_from_urdf
-    return robot_from_urdf(read_urdf(path), source=source)
+    return robot_from_urdf(read_urdf(path), source=source, base=base)
+
+
+def _read_dh(path: Path, source: str = "", base: str = FIXED) -> Robot:
+    """A DH table's robot; with a floating base, its base frame (link 0, massless in a DH
+    table) is the free root."""
+    return robot_from_dh(read_dh_toml(path)).with_base_type(base)
 
 
 _READERS = {
-    ".toml": lambda path, source="": robot_from_dh(read_dh_toml(path)),
+    ".toml": _read_dh,
     ".urdf": _read_urdf,
 }
 
@@ -30,14 +36,20 @@ def builtin_models() -> dict:
     return {e.name: e.path for e in catalogue().values() if e.origin == "nedyn"}
 
 
-def load(model: str | Path) -> Robot:
+def load(model: str | Path, base: str = FIXED) -> Robot:
     """Load a robot by name or from a file path (``.toml`` DH file or ``.urdf``).
+
+    base: ``"fixed"`` (the root link welded to the world) or ``"floating"`` (the root link
+    a free body: q has 7 + n entries, velocities 6 + n; ``nedyn.robot`` has the
+    coordinates).
 
     Names are those of ``nedyn models``: the built-in DH models and the URDFs of the
     installed example-robot-data package (``"puma560"``, ``"ur5"``, ``"talos_reduced"``).
 
     Raises ModelError, naming the file, element and value, for anything it cannot load.
     """
+    if base not in BASE_TYPES:
+        raise ValueError(f"base must be one of {', '.join(map(repr, BASE_TYPES))}, got {base!r}")
     text = str(model)
     path = Path(text)
     known = catalogue()
@@ -62,8 +74,8 @@ def load(model: str | Path) -> Robot:
         raise ModelError(f"{path}: unknown file type {path.suffix!r} (nedyn reads: {', '.join(_READERS)})")
     try:
         if entry is None:
-            return reader(path)
-        return reader(path, source=f"{entry.origin}: {entry.relative}")
+            return reader(path, base=base)
+        return reader(path, source=f"{entry.origin}: {entry.relative}", base=base)
     except OSError as e:
         raise ModelError(f"{path}: cannot read: {e.strerror}") from None
     except ValueError as e:

@@ -73,6 +73,8 @@ class Constants(NamedTuple):
     base_acceleration: np.ndarray   # (3,) -g in the base frame, m/s^2
     topology: np.ndarray       # (n, 2) int64: parent (-1 for the base), 1 if prismatic
     packed: np.ndarray         # (n, PACKED) float64: a body's constants in one row (the PACK_* columns)
+    root: Body                 # the root link as a body (a floating base's; joint fields unused)
+    root_packed: np.ndarray    # (1, PACKED) float64: its constants as a packed row
 
 
 # the columns of Constants.packed: 3x3 matrices row-major, then 3-vectors, then scalars
@@ -106,9 +108,19 @@ def _make_constants(robot: Robot) -> Constants:
     packed = np.ascontiguousarray(np.concatenate(
         [matrices.reshape(robot.n, 18), vectors.reshape(robot.n, 12), robot.mass[:, None], robot.joint_offset[:, None]],
         axis=1), dtype=np.float64)
+    root = Body(parent=-1, prismatic=False, R_parent_joint=v3.const_matrix(np.eye(3)), p_parent_joint=v3.ZERO,
+                axis=(0.0, 0.0, 1.0), axis_in_parent=(0.0, 0.0, 1.0), mass=robot.root_mass,
+                com=v3.const(robot.root_com), inertia_com=v3.const_matrix(robot.root_inertia_com))
+    root_packed = np.zeros((1, PACKED))
+    root_packed[0, PACK_R:PACK_R + 9] = np.eye(3).ravel()
+    root_packed[0, PACK_INERTIA:PACK_INERTIA + 9] = robot.root_inertia_com.ravel()
+    root_packed[0, PACK_AXIS + 2] = root_packed[0, PACK_AXIS_IN_PARENT + 2] = 1.0
+    root_packed[0, PACK_COM:PACK_COM + 3] = robot.root_com
+    root_packed[0, PACK_MASS] = robot.root_mass
     return Constants(bodies, parent, prismatic, matrices, vectors, np.ascontiguousarray(robot.mass),
                      np.ascontiguousarray(robot.joint_offset), np.ascontiguousarray(-robot.gravity_base),
-                     np.ascontiguousarray(np.stack([parent, prismatic.astype(np.int64)], axis=1)), packed)
+                     np.ascontiguousarray(np.stack([parent, prismatic.astype(np.int64)], axis=1)), packed, root,
+                     root_packed)
 
 
 @jitable

@@ -41,7 +41,7 @@ import weakref
 
 import numpy as np
 
-from . import drives, ne_steps, trig, vec3 as v3
+from . import drives, floating, ne_steps, trig, vec3 as v3
 from .drives import DriveConstants
 from .jit import AVAILABLE as COMPILED, compiled, jitable
 from .ne_steps import (PACK_AXIS, PACK_AXIS_IN_PARENT, PACK_COM, PACK_INERTIA, PACK_MASS, PACK_OFFSET, PACK_P,
@@ -80,11 +80,18 @@ def ne_alpha(robot: Robot, q, qd, qdd, *, qdr=None, gravity: bool = True, wrench
         NEDYN_NUM_THREADS or the CPUs this process may run on); the numbers never depend
         on it.
     Returns u, shape (B, n), N m or N: float64 for real states, complex128 for complex ones.
+
+    A floating base (``robot.floating``): q has shape (B, 7 + n), qd and qdd (B, 6 + n),
+    with the base's pose, twist and its derivative first (``nedyn.floating``), and u has
+    shape (B, 6 + n): the root's force and moment (about the root origin, root frame) that
+    produce that motion, then the joint forces. The forward pass starts from the root's
+    own velocity and acceleration, the backward pass ends with the root's wrench. The
+    modified NE (qdr) is fixed-base only for now: NotImplementedError.
     """
     if wrench is None:
         if wrench_frame is not None:
             raise ValueError("wrench_frame given without a wrench")
-        if qdr is None and type(q) is type(qd) is type(qdd) is np.ndarray:
+        if qdr is None and not robot.floating and type(q) is type(qd) is type(qdd) is np.ndarray:
             u = one_state(robot, q, qd, qdd, gravity, motor_inertia, friction)
             if u is not None:       # one state, (n,) or (1, n): the lean path (a controller's call)
                 return u
@@ -93,21 +100,37 @@ def ne_alpha(robot: Robot, q, qd, qdd, *, qdr=None, gravity: bool = True, wrench
     wrench = None if wrench is None else _double(wrench)
     c = constants(robot)
     drive = _drive(robot, motor_inertia, friction)
+    n = robot.n
     body, T_body_frame = -1, _IDENTITY
     if wrench is not None:
         body, T_body_frame = robot.frames[wrench_frame or robot.ee_frame]
-    if body < 0:        # no wrench, or one on a frame fixed to the base: it moves no joint
+        if body < 0 and robot.floating:     # on a frame of the root link: it acts on the free root
+            body = n
+    if body < 0:        # no wrench, or one on a frame fixed to a fixed base: it moves no joint
         body, wrench = -1, _NO_WRENCH
     plain = qdr is None
+    root = None
+    if robot.floating:
+        if not plain:
+            raise NotImplementedError(f"robot {robot.name!r}: the modified NE (qdr) with a floating base is not "
+                                      "implemented yet")
+        root = floating.root_motion(robot, q, qd, qdd, gravity)
+        q, qd, qdd = q[:, 7:], qd[:, 6:], qdd[:, 6:]
     if (COMPILED and q.dtype == qd.dtype == qdd.dtype == wrench.dtype == np.float64
             and (plain or qdr.dtype == np.float64)):
         contiguous = np.ascontiguousarray
         out = np.empty(q.shape)
+        root_state = _NO_ROOT if root is None else contiguous(np.concatenate(root, axis=1))
+        out_root = np.empty((q.shape[0] if root is not None else 1, 6))
         _over_chunks(c, drive, c.base_acceleration if gravity else _ZERO3, contiguous(q), contiguous(qd),
                      contiguous(qdd), contiguous(qd if plain else qdr), plain, body, contiguous(T_body_frame),
-                     contiguous(wrench), out, threads)
-        return out
-    return _over_batch(c, drive, q, qd, qdd, qdr, gravity, body, T_body_frame, wrench)
+                     contiguous(wrench), out, root is not None, root_state, out_root, threads)
+        return out if root is None else np.concatenate([out_root, out], axis=1)
+    u = _over_batch(c, drive, q, qd, qdd, qdr, gravity, body, T_body_frame, wrench, root)
+    if root is None:
+        return u
+    u, f_root, mu_root = u
+    return np.concatenate([np.stack(np.broadcast_arrays(*f_root, *mu_root), axis=1).astype(u.dtype), u], axis=1)
 
 
 def one_state(robot: Robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, gravity: bool = True,
@@ -182,6 +205,7 @@ def _double(a) -> np.ndarray:
 
 
 _ZERO3 = np.zeros(3)
+_NO_ROOT = np.zeros((1, 9))
 _DRIVES: "weakref.WeakKeyDictionary[Robot, dict]" = weakref.WeakKeyDictionary()
 
 
@@ -195,23 +219,33 @@ def _drive(robot: Robot, motor_inertia: bool, friction: bool) -> np.ndarray:
     return found
 
 
-def _over_batch(c: Constants, drive, q, qd, qdd, qdr, gravity: bool, wrench_body: int, T_body_frame, wrench):
-    """The batch driver: each body step once, on arrays over the batch (any dtype)."""
+def _over_batch(c: Constants, drive, q, qd, qdd, qdr, gravity: bool, wrench_body: int, T_body_frame, wrench,
+                root=None):
+    """The batch driver: each body step once, on arrays over the batch (any dtype).
+
+    root: None for a fixed base; for a floating one the root's (w, wd, a_origin), each
+    (B, 3), root frame (``floating.root_motion``): then it returns (u, f_root, mu_root),
+    the root's force and moment (3-tuples of arrays), else u. wrench_body n: the wrench
+    acts on the root."""
     plain = qdr is None
     qdr = qd if plain else qdr
     theta = q + c.joint_offset
     n = len(c.bodies)
-    a_base = v3.const(c.base_acceleration) if gravity else v3.ZERO
+    if root is None:
+        base = (v3.ZERO, v3.ZERO, v3.ZERO, v3.const(c.base_acceleration) if gravity else v3.ZERO)
+    else:
+        w_root, wd_root, a_root = (tuple(x[:, k] for k in range(3)) for x in root)
+        base = (w_root, w_root, wd_root, a_root)
     w, wr, wd, a, rcs = [None] * n, [None] * n, [None] * n, [None] * n, [None] * n
     # forward pass: velocities and accelerations, base to leaves
     for i, b in enumerate(c.bodies):
         p = b.parent
-        parent = (v3.ZERO, v3.ZERO, v3.ZERO, a_base) if p < 0 else (w[p], wr[p], wd[p], a[p])
+        parent = base if p < 0 else (w[p], wr[p], wd[p], a[p])
         rcs[i] = ne_steps.joint_motion(b.prismatic, b.p_parent_joint, b.axis_in_parent, theta[:, i])
         w[i], wr[i], wd[i], a[i] = ne_steps.forward_step(b.prismatic, b.R_parent_joint, b.axis, *rcs[i], qd[:, i],
                                                          qdd[:, i], qdr[:, i], plain, *parent)
-    # backward pass: forces and moments, leaves to base
-    f_children, mu_children = [v3.ZERO] * n, [v3.ZERO] * n
+    # backward pass: forces and moments, leaves to base (entry n: the root's children)
+    f_children, mu_children = [v3.ZERO] * (n + 1), [v3.ZERO] * (n + 1)
     if wrench_body >= 0:
         f_children[wrench_body], mu_children[wrench_body] = ne_steps.wrench_in_body(
             v3.const_matrix(T_body_frame[:3, :3]), v3.const(T_body_frame[:3, 3]),
@@ -221,12 +255,19 @@ def _over_batch(c: Constants, drive, q, qd, qdd, qdr, gravity: bool, wrench_body
         b = c.bodies[i]
         u[:, i], f, mu = ne_steps.body_force(b.prismatic, b.axis, b.mass, b.com, b.inertia_com, plain,
                                              w[i], wr[i], wd[i], a[i], f_children[i], mu_children[i])
-        if b.parent >= 0:
+        if b.parent >= 0 or root is not None:
             r, cos, sin = rcs[i]
             f_p, mu_p = ne_steps.to_parent(b.prismatic, b.R_parent_joint, b.axis, cos, sin, r, f, mu)
-            f_children[b.parent] = v3.add(f_children[b.parent], f_p)
-            mu_children[b.parent] = v3.add(mu_children[b.parent], mu_p)
-    return drives.joint_force(u, qd, qdd, *drive)
+            p = b.parent if b.parent >= 0 else n
+            f_children[p] = v3.add(f_children[p], f_p)
+            mu_children[p] = v3.add(mu_children[p], mu_p)
+    u = drives.joint_force(u, qd, qdd, *drive)
+    if root is None:
+        return u
+    r = c.root
+    _, f_root, mu_root = ne_steps.body_force(False, r.axis, r.mass, r.com, r.inertia_com, True, *base,
+                                             f_children[n], mu_children[n])
+    return u, f_root, mu_root
 
 
 # -- threads ------------------------------------------------------------------------
@@ -281,14 +322,15 @@ def _executor(workers: int):
 
 
 def _over_chunks(c: Constants, drive, a_base, Q, QD, QDD, QDR, plain: bool, wrench_body: int, T_body_frame, W, out,
-                 threads: int | None) -> None:
+                 floating_root: bool, ROOT, out_root, threads: int | None) -> None:
     """The compiled kernel over the batch: one slice of states per thread, cut at multiples
     of CHUNK (the numbers do not depend on the cut). One slice per thread, not pieces
     taken in turn: a thread that takes a piece needs the GIL, and on a machine where
     waking a thread costs tens of microseconds the threads then queue for it."""
     B, n = Q.shape
     count = thread_count(B, n, threads)
-    args = (c.topology, c.packed, drive, a_base, Q, QD, QDD, QDR, plain, wrench_body, T_body_frame, W, out)
+    args = (c.topology, c.packed, drive, a_base, Q, QD, QDD, QDR, plain, wrench_body, T_body_frame, W, out,
+            floating_root, ROOT, c.root_packed, out_root)
     if count == 1:
         _kernel(*args, 0, B)
         return
@@ -434,8 +476,10 @@ _FORWARD_P, _BACKWARD_P = _specialise(True, False)        # prismatic, with qdr
 if COMPILED:
     @compiled(v3, drives, ne_steps, trig, nogil=True)
     def _kernel(topology, packed, drive, a_base, Q, QD, QDD, QDR, plain, wrench_body, T_body_frame, W, out,
-                start, stop):
-        """The compiled kernel: states start..stop-1 of the batch, CHUNK at a time."""
+                floating_root, ROOT, root_packed, out_root, start, stop):
+        """The compiled kernel: states start..stop-1 of the batch, CHUNK at a time. With
+        floating_root, ROOT[k] holds the root's (w, wd, a_origin) at state k (the base
+        row's motion) and out_root[k] receives the root's (f, mu)."""
         n = Q.shape[1]
         S = np.empty((n + 1, _ROWS * CHUNK))     # every value is written before it is read, but the base's
         base = S[n]
@@ -447,6 +491,16 @@ if COMPILED:
         p_frame = (T_body_frame[0, 3], T_body_frame[1, 3], T_body_frame[2, 3])
         for k0 in range(start, stop, CHUNK):
             m = min(CHUNK, stop - k0)
+            if floating_root:       # the root's motion, per state; its children's force and moment from zero
+                for k in range(m):
+                    state = np.uint64(k0 + k)
+                    w_root = (ROOT[state, 0], ROOT[state, 1], ROOT[state, 2])
+                    _set(base, _W, k, w_root)
+                    _set(base, _WR, k, w_root)
+                    _set(base, _WD, k, (ROOT[state, 3], ROOT[state, 4], ROOT[state, 5]))
+                    _set(base, _A, k, (ROOT[state, 6], ROOT[state, 7], ROOT[state, 8]))
+                    _set(base, _F, k, (0.0, 0.0, 0.0))
+                    _set(base, _MU, k, (0.0, 0.0, 0.0))
             for i in range(n):      # the chunk's joint values, transposed into the rows
                 row, offset = S[i], packed[i, PACK_OFFSET]
                 for k in range(m):
@@ -496,6 +550,16 @@ if COMPILED:
                 row = S[i]
                 for k in range(m):
                     out[np.uint64(k0 + k), i] = row[_ix(_U, k)]
+            if floating_root:       # the root body's own force and moment, its children's added
+                com, inertia = _vec(root_packed, 0, PACK_COM), _mat(root_packed, 0, PACK_INERTIA)
+                for k in range(m):
+                    w = _get(base, _W, k)
+                    _, f, mu = ne_steps.body_force(False, (0.0, 0.0, 1.0), root_packed[0, PACK_MASS], com, inertia, True,
+                                                   w, w, _get(base, _WD, k), _get(base, _A, k), _get(base, _F, k),
+                                                   _get(base, _MU, k))
+                    state = np.uint64(k0 + k)
+                    out_root[state, 0], out_root[state, 1], out_root[state, 2] = f
+                    out_root[state, 3], out_root[state, 4], out_root[state, 5] = mu
 
     @compiled(v3, drives, ne_steps, trig, nogil=True, forceinline=True)   # the steps inlined: no calls
     def _one_state(pack, q, qd, qdd, out):

@@ -25,6 +25,15 @@ Conventions (the same for DH tables and URDF files):
   ``coulomb[i] = (Tc+, Tc-)`` (N m).
 - ``gravity`` is a world-frame vector (m/s^2); ``base`` is the 4x4 pose of the base
   frame in the world.
+- ``base_type`` is ``"fixed"`` (the root link welded to the world at ``base``) or
+  ``"floating"`` (the root link is a free body, Pinocchio's free flyer): then
+  q = (x, y, z, qx, qy, qz, qw, joint positions), nq = 7 + n: the root frame's position
+  in the world and its orientation, a unit quaternion, scalar last; v = (v, w, joint
+  rates), nv = 6 + n: the root frame's linear and angular velocity expressed in the root
+  frame, and accelerations their time derivatives; forces u = (f, tau, joint forces), the
+  root's in the root frame. ``root_mass``, ``root_com`` and ``root_inertia_com`` are the
+  root link's inertial parameters (with the links fused into it), root frame; they act
+  only with a floating base.
 """
 
 from __future__ import annotations
@@ -41,6 +50,10 @@ PRISMATIC = "prismatic"
 JOINT_TYPES = (REVOLUTE, CONTINUOUS, PRISMATIC)
 
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+
+FIXED = "fixed"
+FLOATING = "floating"
+BASE_TYPES = (FIXED, FLOATING)
 
 # Orthonormality budget for user-given rotations (with_base): rounding of a matrix
 # typed with ~16 digits; anything larger is a wrong matrix, not rounding.
@@ -124,6 +137,10 @@ class Robot:
     frames: Mapping[str, tuple] = dataclasses.field(default_factory=dict)
     ee_frame: str = ""       # default frame of an end-effector wrench
     mimic: Mapping[str, tuple] = dataclasses.field(default_factory=dict)  # joint -> (leader, multiplier, offset)
+    base_type: str = FIXED   # or FLOATING: the root link is a free body (module docstring)
+    root_mass: float = 0.0                                                   # kg
+    root_com: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))       # m, root frame
+    root_inertia_com: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((3, 3)))  # kg m^2
 
     def __post_init__(self):
         n = len(self.joint_names)
@@ -161,6 +178,15 @@ class Robot:
         set_("ee_frame", ee)
         set_("mimic", MappingProxyType({str(k): (str(a), float(m), float(o)) for k, (a, m, o) in self.mimic.items()}))
         set_("poses", MappingProxyType({str(k): _frozen(v, (n,)) for k, v in self.poses.items()}))
+        if self.base_type not in BASE_TYPES:
+            raise ValueError(f"robot {self.name!r}: base_type must be one of {BASE_TYPES}, got {self.base_type!r}")
+        set_("root_mass", float(self.root_mass))
+        set_("root_com", _frozen(self.root_com, (3,)))
+        set_("root_inertia_com", _frozen(self.root_inertia_com, (3, 3)))
+        if not (np.isfinite(self.root_mass) and self.root_mass >= 0):
+            raise ValueError(f"robot {self.name!r}: root_mass must be finite and >= 0, got {self.root_mass!r}")
+        if self.base_type == FLOATING and np.abs(self.base - np.eye(4)).max() > 0:
+            raise ValueError(f"robot {self.name!r}: a floating base has its pose in q, not a base pose")
 
     # -- derived properties -------------------------------------------------
 
@@ -168,6 +194,21 @@ class Robot:
     def n(self) -> int:
         """Number of joints (= bodies)."""
         return len(self.joint_names)
+
+    @property
+    def floating(self) -> bool:
+        """True if the root link is a free body (``base_type == "floating"``)."""
+        return self.base_type == FLOATING
+
+    @property
+    def nq(self) -> int:
+        """Size of a configuration q: n, or 7 + n with a floating base."""
+        return self.n + 7 if self.floating else self.n
+
+    @property
+    def nv(self) -> int:
+        """Size of a velocity, acceleration or force: n, or 6 + n with a floating base."""
+        return self.n + 6 if self.floating else self.n
 
     @property
     def is_prismatic(self) -> np.ndarray:
@@ -194,9 +235,23 @@ class Robot:
     def with_base(self, T) -> "Robot":
         """The same robot mounted with base pose T (4x4, in the world).
 
-        Replaces the base pose, as Corke's toolbox does when the base is attached.
+        Replaces the base pose, as Corke's toolbox does when the base is attached. A
+        floating robot has its base pose in q: ValueError.
         """
+        if self.floating:
+            raise ValueError(f"robot {self.name!r} has a floating base: its pose is part of q, not a base pose")
         return dataclasses.replace(self, base=check_rigid_transform(T, "base pose T"))
+
+    def with_base_type(self, base_type: str) -> "Robot":
+        """The same robot with a fixed (``"fixed"``) or free (``"floating"``) root link.
+        A floating robot's base pose is the identity (the pose is in q)."""
+        if base_type not in BASE_TYPES:
+            raise ValueError(f"base must be one of {', '.join(map(repr, BASE_TYPES))}, got {base_type!r}")
+        if base_type == self.base_type:
+            return self
+        if base_type == FLOATING and np.abs(self.base - np.eye(4)).max() > 0:
+            raise ValueError(f"robot {self.name!r} is mounted at a base pose; a floating base has its pose in q")
+        return dataclasses.replace(self, base_type=base_type)
 
     def with_gravity(self, g) -> "Robot":
         """The same robot under the world-frame gravity vector g (3,), m/s^2."""
@@ -226,4 +281,5 @@ class Robot:
         return self.parent == tuple(range(-1, self.n - 1))
 
     def __repr__(self) -> str:
-        return f"Robot({self.name!r}, {self.joint_summary}, {'chain' if self.is_chain else 'tree'})"
+        floating = ", floating base" if self.floating else ""
+        return f"Robot({self.name!r}, {self.joint_summary}, {'chain' if self.is_chain else 'tree'}{floating})"

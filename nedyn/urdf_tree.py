@@ -1,11 +1,13 @@
 """Builder of a Robot from a URDF description: the kinematic tree, fixed joints fused.
 
-- The root is the one link that is no joint's child; the robot's base is fixed to it.
+- The root is the one link that is no joint's child; the robot's base is fixed to it,
+  or, with base "floating", it is a free body (``Robot.base_type``).
 - Bodies are the movable joints (revolute, continuous, prismatic) in depth-first order
   from the root, children in the order their joints are declared (the order MuJoCo
   and PyBullet use). Each body frame is its joint's child link frame.
 - A fixed joint fuses its child link into the parent's body (chains of fixed joints
-  too); links fused into the root are attached to the world and carry no dynamics.
+  too); links fused into a fixed root are attached to the world and carry no dynamics
+  (their inertial parameters are kept, as the root's, for a floating base).
 - A link without <inertial> has zero mass. <dynamics damping friction> become viscous
   and Coulomb friction with gear ratio 1. <mimic> joints stay independent joints and
   are recorded in ``Robot.mimic`` (a mimic of a missing joint gets a lint warning).
@@ -25,7 +27,7 @@ import numpy as np
 
 from .errors import ModelError
 from .inertia_tensor import combine, inertia_problem, rotate_inertia, triangle_inequality_problem
-from .robot import CONTINUOUS, PRISMATIC, REVOLUTE, Robot
+from .robot import BASE_TYPES, CONTINUOUS, FIXED, FLOATING, PRISMATIC, REVOLUTE, Robot
 from .urdf import URDFDescription
 
 MOVABLE = {"revolute": REVOLUTE, "continuous": CONTINUOUS, "prismatic": PRISMATIC}
@@ -125,13 +127,18 @@ def _joint_parameters(desc: URDFDescription, j, lint: list) -> dict:
     return {"axis": axis / norm, "viscous": damping, "coulomb": (friction, -friction) if friction else (0.0, 0.0), "limits": limits}
 
 
-def robot_from_urdf(desc: URDFDescription, source: str = "") -> Robot:
-    """Build the Robot of a URDF description (see the module docstring)."""
+def robot_from_urdf(desc: URDFDescription, source: str = "", base: str = FIXED) -> Robot:
+    """Build the Robot of a URDF description (see the module docstring); base "floating"
+    makes the root link a free body, whose inertial parameters (and those of the links
+    fused into it) then carry dynamics, and are linted like a moving link's."""
+    if base not in BASE_TYPES:
+        raise ValueError(f"base must be one of {', '.join(map(repr, BASE_TYPES))}, got {base!r}")
     tree = _Tree(desc)
     lint: list = list(desc.lint)
     bodies: list = []          # per body: its joint, parent body, placement and inertial parts
     frames: dict = {}
     no_inertial: list = []     # moving links without <inertial>
+    root_parts: list = []      # the inertial parts of the root link and the links fused into it
     # depth first from the root, children in declaration order: each entry is a link,
     # the joint that reaches it (None for the root), the body of that joint's parent
     # link, and the pose of the joint frame in that body's frame
@@ -145,14 +152,16 @@ def robot_from_urdf(desc: URDFDescription, source: str = "") -> Robot:
             bodies.append({"joint": joint, "parent": parent_body, "placement": T_parent_joint,
                            "parts": [], **_joint_parameters(desc, joint, lint)})
         frames[link_name] = (body, T_body_link)
-        # links fused into the base are checked for errors but carry no dynamics: no lint
-        inertial = _link_inertial(desc, tree.links[link_name], lint if body >= 0 else None)
-        if body >= 0 and inertial is None:
+        # links fused into a fixed base are checked for errors but carry no dynamics: no lint
+        moving = body >= 0 or base == FLOATING
+        inertial = _link_inertial(desc, tree.links[link_name], lint if moving else None)
+        if moving and inertial is None:
             no_inertial.append(link_name)
-        elif body >= 0:
+        if inertial is not None:
             m, c, I = inertial
             R = T_body_link[:3, :3]
-            bodies[body]["parts"].append((m, R @ c + T_body_link[:3, 3], rotate_inertia(R, I)))
+            part = (m, R @ c + T_body_link[:3, 3], rotate_inertia(R, I))
+            (bodies[body]["parts"] if body >= 0 else root_parts).append(part)
         for j in reversed(tree.children[link_name]):
             where = desc.where("joint", j.name)
             if j.type in REFUSED:
@@ -166,10 +175,11 @@ def robot_from_urdf(desc: URDFDescription, source: str = "") -> Robot:
     if no_inertial:
         lint.append("moving links without <inertial>, loaded with zero mass (PyBullet gives each 1 kg, "
                     f"MuJoCo a mass from its collision geometry): {', '.join(no_inertial)}")
-    return _make_robot(desc, bodies, frames, lint, source)
+    root = combine(root_parts) if root_parts else (0.0, np.zeros(3), np.zeros((3, 3)))
+    return _make_robot(desc, bodies, frames, lint, source, base, root)
 
 
-def _make_robot(desc, bodies, frames, lint, source) -> Robot:
+def _make_robot(desc, bodies, frames, lint, source, base, root) -> Robot:
     names = [b["joint"].name for b in bodies]
     mimic = {}
     for b in bodies:
@@ -206,4 +216,8 @@ def _make_robot(desc, bodies, frames, lint, source) -> Robot:
         frames=frames,
         ee_frame=bodies[-1]["joint"].child,
         mimic=mimic,
+        base_type=base,
+        root_mass=root[0],
+        root_com=root[1],
+        root_inertia_com=root[2],
     )

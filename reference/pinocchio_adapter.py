@@ -16,6 +16,9 @@ Traps handled (each with a test in tests/engines/test_engine_traps.py that fails
 - A URDF without a robot name is refused by Pinocchio: Unsupported with its message.
 - Sibling branches may come out in another order: joints are mapped by name.
 - computeCoriolisMatrix gives the Christoffel-consistent C (C qd = c).
+- A floating base is Pinocchio's free flyer (``JointModelFreeFlyer`` as the root joint),
+  whose coordinates are nedyn's: (x, y, z, qx, qy, qz, qw) and the root's body twist
+  (v, w), both in the root frame; it comes first in q and v in both.
 
 canonical: a ``pinocchio.Model`` built joint by joint from the Robot (joint
 placements, unaligned revolute/prismatic axes, body inertias at the centre of mass,
@@ -48,7 +51,8 @@ class PinocchioEngine(Engine):
         if mode == "native":
             path = robot_urdf_path(robot, "Pinocchio")
             try:
-                model = pin.buildModelFromUrdf(path)
+                model = (pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer()) if robot.floating
+                         else pin.buildModelFromUrdf(path))
             except Exception as e:   # Pinocchio raises ValueError/RuntimeError with its reason
                 raise Unsupported(f"Pinocchio refuses {path}: {e}") from None
         else:
@@ -61,8 +65,16 @@ def _canonical_model(pin, robot):
     model = pin.Model()
     model.name = robot.name
     ids = []
+    root = 0
+    if robot.floating:
+        root = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root_joint")
+        try:
+            inertia = pin.Inertia(float(robot.root_mass), np.array(robot.root_com), np.array(robot.root_inertia_com))
+        except RuntimeError as e:
+            raise Unsupported(f"Pinocchio rejects the root link of {robot.name}: {e}") from None
+        model.appendBodyToJoint(root, inertia, pin.SE3.Identity())
     for i, name in enumerate(robot.joint_names):
-        parent = 0 if robot.parent[i] < 0 else ids[robot.parent[i]]
+        parent = root if robot.parent[i] < 0 else ids[robot.parent[i]]
         x, y, z = robot.axis[i]
         joint = (pin.JointModelPrismaticUnaligned(x, y, z) if robot.joint_types[i] == "prismatic"
                  else pin.JointModelRevoluteUnaligned(x, y, z))
@@ -74,7 +86,7 @@ def _canonical_model(pin, robot):
             raise Unsupported(f"Pinocchio rejects the body of joint {name!r} of {robot.name}: {e}") from None
         model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
         ids.append(jid)
-    model.armature = np.array(robot.reflected_motor_inertia, dtype=float)
+    model.armature = np.concatenate([np.zeros(robot.nv - robot.n), robot.reflected_motor_inertia])
     return model
 
 
@@ -83,17 +95,21 @@ class PinocchioInstance(Instance):
         super().__init__(engine, robot, mode)
         self.pin, self.model, self.data = pin, model, model.createData()
         missing = [s for s in robot.joint_names if not model.existJointName(s)]
-        if missing or model.nv != robot.n:
+        if missing or model.nv != robot.nv:
             raise Unsupported(f"Pinocchio's model of {robot.name!r} has other joints "
                               f"(nv = {model.nv}, missing {missing})")
         joints = [model.joints[model.getJointId(s)] for s in robot.joint_names]
-        self._v = np.array([j.idx_v for j in joints])
+        self._base = robot.nv - robot.n          # 6 with a floating base (the free flyer comes first), else 0
+        self._v = np.array(list(range(self._base)) + [j.idx_v for j in joints])
         self._q = [(j.idx_q, j.nq) for j in joints]
         self._offset = np.asarray(robot.joint_offset) if mode == "canonical" else np.zeros(robot.n)
 
     def _config(self, q):
         qp = np.zeros(self.model.nq)
-        for (index, nq), angle in zip(self._q, np.asarray(q) + self._offset):
+        q = np.asarray(q)
+        if self._base:
+            qp[:7], q = q[:7], q[7:]
+        for (index, nq), angle in zip(self._q, q + self._offset):
             if nq == 2:      # continuous joint: (cos, sin)
                 qp[index:index + 2] = np.cos(angle), np.sin(angle)
             else:
