@@ -5,6 +5,10 @@
 Each function takes arrays shaped (..., n) and broadcasts over the leading axes,
 so one call evaluates a whole trajectory. Units: q in rad (revolute) or m
 (prismatic), qd per second, qdd per second squared; forces in N m or N.
+
+With a floating base (``robot.floating``) q has shape (..., nq) = (..., 7 + n) and
+velocities, accelerations and forces (..., nv) = (..., 6 + n), the base first
+(``nedyn.floating`` has the coordinates); every term keeps its definition.
 """
 
 from __future__ import annotations
@@ -38,7 +42,7 @@ def ne(robot: Robot, q, qd, qdd, *, gravity: bool = True, wrench=None,
         u = one_state(robot, q, qd, qdd, gravity, True, True)
         if u is not None:   # one float64 state, (n,) or (1, n), as a controller calls it: no broadcasting
             return u
-    arrays = {k: states.as_vectors(v, robot.n, k, robot.name)
+    arrays = {k: states.as_vectors(v, states.size(robot, k), k, robot.name)
               for k, v in (("q", q), ("qd", qd), ("qdd", qdd))}
     if wrench is not None:
         arrays["wrench"] = states.as_vectors(wrench, 6, "wrench", robot.name)
@@ -49,7 +53,7 @@ def ne(robot: Robot, q, qd, qdd, *, gravity: bool = True, wrench=None,
     q, qd, qdd = flat[:3]
     u = ne_alpha(robot, q, qd, qdd, gravity=gravity, wrench=flat[3] if wrench is not None else None,
                  wrench_frame=wrench_frame, motor_inertia=True, friction=True)
-    return u.reshape(lead + (robot.n,))
+    return u.reshape(lead + (robot.nv,))
 
 
 def gravity(robot: Robot, q) -> np.ndarray:
@@ -59,8 +63,8 @@ def gravity(robot: Robot, q) -> np.ndarray:
     gravity (the toolbox's gravload), N m or N.
     """
     lead, (q,) = states.broadcast(robot, q=q)
-    zero = np.zeros_like(q)
-    return ne_alpha(robot, q, zero, zero, gravity=True).reshape(lead + (robot.n,))
+    zero = np.zeros((q.shape[0], robot.nv), dtype=q.dtype)
+    return ne_alpha(robot, q, zero, zero, gravity=True).reshape(lead + (robot.nv,))
 
 
 def coriolis(robot: Robot, q, qd) -> np.ndarray:
@@ -70,30 +74,38 @@ def coriolis(robot: Robot, q, qd) -> np.ndarray:
     q, qd: joint positions and velocities, shape (..., n).
     """
     lead, (q, qd) = states.broadcast(robot, q=q, qd=qd)
-    return ne_alpha(robot, q, qd, np.zeros_like(qd), gravity=False).reshape(lead + (robot.n,))
+    return ne_alpha(robot, q, qd, np.zeros_like(qd), gravity=False).reshape(lead + (robot.nv,))
 
 
-def inertia(robot: Robot, q, *, method: str = "crba") -> np.ndarray:
+def inertia(robot: Robot, q, *, method: str | None = None) -> np.ndarray:
     """Inertia matrix M(q), shape (..., n, n), symmetric, with the reflected motor
     inertia G^2 Jm on the diagonal. Units kg m^2, kg m or kg.
 
     q: joint positions, shape (..., n); real, or complex (complex-step derivatives).
-    method: "crba" (default): Featherstone's composite-rigid-body algorithm
-        (``nedyn.composite``), one pass over the bodies and one over the ancestor pairs,
-        O(n^2) per state on a chain and less on a tree; "ne": the lecture's method,
-        column i = NE_0(q, 0, e_i), n NE passes per state (the reference the CRBA is
-        tested against). Both agree to rounding.
+    method: "crba" (the default for a fixed base): Featherstone's composite-rigid-body
+        algorithm (``nedyn.composite``), one pass over the bodies and one over the
+        ancestor pairs, O(n^2) per state on a chain and less on a tree; "ne" (the
+        default for a floating base, whose CRBA is not written yet): the lecture's
+        method, column i = NE_0(q, 0, e_i), nv NE passes per state (the reference the
+        CRBA is tested against). Both agree to rounding.
+    A floating base gives M of shape (..., 6 + n, 6 + n), its first 6 x 6 block the
+    spatial inertia of the whole robot about the root origin, root frame.
     """
     lead, (q,) = states.broadcast(robot, q=q)
-    n, batch = robot.n, q.shape[0]
+    n, batch = robot.nv, q.shape[0]
+    if method is None:
+        method = "ne" if robot.floating else "crba"
     if method == "crba":
+        if robot.floating:
+            raise NotImplementedError(f"robot {robot.name!r}: the CRBA with a floating base is not written yet; "
+                                      "method='ne' computes the same M")
         return composite.mass_matrix(robot, q).reshape(lead + (n, n))
     if method != "ne":
         raise ValueError(f"method must be 'crba' or 'ne', got {method!r}")
     # one NE call for all n columns of every sample: sample b, column j is row b n + j
     q_cols = np.repeat(q, n, axis=0)
     e = np.tile(np.eye(n, dtype=q.dtype), (batch, 1))
-    cols = ne_alpha(robot, q_cols, np.zeros_like(q_cols), e, gravity=False, motor_inertia=True)
+    cols = ne_alpha(robot, q_cols, np.zeros_like(e), e, gravity=False, motor_inertia=True)
     M = np.ascontiguousarray(cols.reshape(batch, n, n).transpose(0, 2, 1))   # row-major, as users expect
     return M.reshape(lead + (n, n))
 
@@ -104,14 +116,18 @@ def momentum(robot: Robot, q, qd) -> np.ndarray:
     q, qd: joint positions and velocities, shape (..., n). Includes G^2 Jm qd.
     """
     lead, (q, qd) = states.broadcast(robot, q=q, qd=qd)
-    p = ne_alpha(robot, q, np.zeros_like(q), qd, gravity=False, motor_inertia=True)
-    return p.reshape(lead + (robot.n,))
+    p = ne_alpha(robot, q, np.zeros_like(qd), qd, gravity=False, motor_inertia=True)
+    return p.reshape(lead + (robot.nv,))
 
 
 def friction(robot: Robot, qd) -> np.ndarray:
-    """Joint friction F(qd) = G^2 B qd + |G| Tc(qd), shape (..., n), N m or N."""
+    """Joint friction F(qd) = G^2 B qd + |G| Tc(qd), shape (..., nv), N m or N (zero
+    on a floating base's six coordinates)."""
     lead, (qd,) = states.broadcast(robot, qd=qd)
-    return drives.friction_torque(robot, qd).reshape(lead + (robot.n,))
+    base = robot.nv - robot.n
+    F = np.zeros(qd.shape, dtype=np.result_type(qd, float))
+    F[:, base:] = drives.friction_torque(robot, qd[:, base:])
+    return F.reshape(lead + (robot.nv,))
 
 
 def kinetic_energy(robot: Robot, q, qd) -> np.ndarray:

@@ -49,7 +49,7 @@ def ne_modified(robot: Robot, q, qd, qdr, qdd, *, gravity: bool = True) -> np.nd
     """
     lead, (q, qd, qdr, qdd) = states.broadcast(robot, q=q, qd=qd, qdr=qdr, qdd=qdd)
     u = ne_alpha(robot, q, qd, qdd, qdr=qdr, gravity=gravity, motor_inertia=True)
-    return u.reshape(lead + (robot.n,))
+    return u.reshape(lead + (robot.nv,))
 
 
 def coriolis_matrix(robot: Robot, q, qd, *, method: str = "modified") -> np.ndarray:
@@ -65,6 +65,9 @@ def coriolis_matrix(robot: Robot, q, qd, *, method: str = "modified") -> np.ndar
         by Kawasaki's three-call formula, column i = 1/2 (c(qd + e_i) - c(qd) - c(e_i)),
         2n + 1 NE passes (the reference "christoffel" is tested against).
     """
+    if robot.floating:
+        raise NotImplementedError(f"robot {robot.name!r}: Coriolis matrices with a floating base are not written "
+                                  "yet (Kawasaki's polarisation of c is no factorisation with Mdot - 2C skew there)")
     lead, (q, qd) = states.broadcast(robot, q=q, qd=qd)
     n, batch = robot.n, q.shape[0]
     if method == "christoffel":
@@ -93,5 +96,10 @@ def inertia_derivative(robot: Robot, q, qd) -> np.ndarray:
     lead, (q, qd) = states.broadcast(robot, q=q, qd=qd)
     if np.iscomplexobj(q) or np.iscomplexobj(qd):
         raise ValueError("inertia_derivative takes real q and qd (it differentiates by complex step)")
-    M = inertia(robot, q + 1j * COMPLEX_STEP * qd)
-    return (M.imag / COMPLEX_STEP).reshape(lead + (robot.n, robot.n))
+    if robot.floating:      # M depends on the joint positions only (the base's part is in the root frame)
+        step = np.zeros(q.shape)
+        step[:, 7:] = qd[:, 6:]
+    else:
+        step = qd
+    M = inertia(robot, q + 1j * COMPLEX_STEP * step)
+    return (M.imag / COMPLEX_STEP).reshape(lead + (robot.nv, robot.nv))

@@ -86,7 +86,7 @@ def _left_jacobian_coefficients(theta: np.ndarray) -> tuple:
     small = theta < _SMALL_ANGLE
     t = np.where(small, 1.0, theta)
     t2 = theta * theta
-    a = np.where(small, 0.5 - t2 / 24.0, (1.0 - np.cos(t)) / (t * t))
+    a = np.where(small, 0.5 - t2 / 24.0, 2.0 * np.sin(0.5 * t) ** 2 / (t * t))     # 1 - cos t without cancellation
     b = np.where(small, 1.0 / 6.0 - t2 / 120.0, (t - np.sin(t)) / (t * t * t))
     return a, b
 
@@ -112,13 +112,13 @@ def log6(quaternion: np.ndarray, translation: np.ndarray) -> np.ndarray:
     quaternion = np.where(quaternion[..., 3:] < 0, -quaternion, quaternion)      # the shorter way round
     s = np.linalg.norm(quaternion[..., :3], axis=-1)
     theta = 2.0 * np.arctan2(s, quaternion[..., 3])
-    small = s < 0.5 * _SMALL_ANGLE
-    scale = np.where(small, 2.0 / np.where(small, quaternion[..., 3], 1.0), theta / np.where(small, 1.0, s))
+    zero = s == 0                   # theta / s is accurate for any s > 0 (atan2 does not cancel)
+    scale = np.where(zero, 2.0 / quaternion[..., 3], theta / np.where(zero, 1.0, s))
     phi = scale[..., None] * quaternion[..., :3]
-    # V^-1 = I - K/2 + c K^2, c = (1 - t sin t / (2 (1 - cos t))) / t^2
-    t = np.where(small, 1.0, theta)
-    c = np.where(small, 1.0 / 12.0 + theta * theta / 720.0,
-                 (1.0 - t * np.sin(t) / (2.0 * (1.0 - np.cos(t)))) / (t * t))
+    # V^-1 = I - K/2 + c K^2, c = (1 - t sin t / (2 (1 - cos t))) / t^2 = (1 - (t/2) cot(t/2)) / t^2
+    t = np.where(theta < _SMALL_ANGLE, 1.0, theta)
+    c = np.where(theta < _SMALL_ANGLE, 1.0 / 12.0 + theta * theta / 720.0,
+                 (1.0 - 0.5 * t / np.tan(0.5 * t)) / (t * t))
     K = _hat(phi)
     V_inverse = np.eye(3) - 0.5 * K + c[..., None, None] * (K @ K)
     return np.concatenate([np.einsum("...ij,...j->...i", V_inverse, translation), phi], -1)

@@ -143,7 +143,7 @@ def one_state(robot: Robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, grav
     The robot's constants are packed once into one array per switch setting (cached until
     the robot is collected), and the compiled kernel takes five arguments: numba's dispatch
     is short."""
-    if not (q.dtype is qd.dtype is qdd.dtype is _FLOAT64):
+    if robot.floating or not (q.dtype is qd.dtype is qdd.dtype is _FLOAT64):
         return None
     shape = q.shape
     if shape != qd.shape or shape != qdd.shape:

@@ -27,13 +27,20 @@ def as_vectors(x, size: int, name: str, robot_name: str) -> np.ndarray:
     return a
 
 
-def broadcast(robot: Robot, **named) -> tuple:
-    """Check joint arrays (..., n) and broadcast them over their leading axes.
+def size(robot: Robot, name: str) -> int:
+    """The last axis of the array called name: robot.nq for a configuration ("q"),
+    robot.nv for velocities, accelerations and forces (n and n for a fixed base)."""
+    return robot.nq if name == "q" else robot.nv
 
-    named: name -> array-like of shape (..., n), e.g. q=..., qd=...
-    Returns (leading_shape, [arrays flattened to shape (B, n), in the given order]).
+
+def broadcast(robot: Robot, **named) -> tuple:
+    """Check joint arrays (..., nq) for q and (..., nv) for the others (both n for a fixed
+    base) and broadcast them over their leading axes.
+
+    named: name -> array-like, e.g. q=..., qd=...
+    Returns (leading_shape, [arrays flattened to shape (B, size), in the given order]).
     """
-    arrays = {k: as_vectors(v, robot.n, k, robot.name) for k, v in named.items()}
+    arrays = {k: as_vectors(v, size(robot, k), k, robot.name) for k, v in named.items()}
     return broadcast_arrays(arrays)
 
 

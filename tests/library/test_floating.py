@@ -1,0 +1,254 @@
+"""Floating bases: the root link a free body (Pinocchio's free flyer coordinates)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+
+import findings
+import nedyn
+from nedyn import floating, newton_euler
+from strategies import seeds
+from tolerances import ROUNDING
+from urdf_trees import to_urdf, trees
+
+# legged, humanoid and flying robots of example-robot-data, and one arm
+ROBOTS = ("solo", "talos_reduced", "a1", "anymal_b_simple_anymal", "bolt", "borinot_flying_arm_2", "ur5")
+BUDGET = 1e-12          # scaled error against Pinocchio (same algorithms, double precision)
+
+
+def random_states(robot, batch: int, seed: int = 0):
+    """q (random position and uniformly random orientation), v, a over a batch."""
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-1.5, 1.5, (batch, robot.nq))
+    quaternion = rng.normal(size=(batch, 4))
+    q[:, 3:7] = quaternion / np.linalg.norm(quaternion, axis=1, keepdims=True)
+    v, a = rng.normal(size=(2, batch, robot.nv)) * 2.0
+    return q, v, a
+
+
+def scaled(a, b) -> float:
+    return float(np.abs(np.asarray(a) - b).max() / max(1.0, float(np.abs(b).max())))
+
+
+@pytest.fixture(scope="module", params=ROBOTS)
+def floating_robot(request):
+    return nedyn.load(request.param, base="floating").rigid_body()
+
+
+def test_coordinates():
+    fixed, free = nedyn.load("solo"), nedyn.load("solo", base="floating")
+    assert (free.nq, free.nv, free.n) == (fixed.n + 7, fixed.n + 6, fixed.n)
+    assert free.floating and not fixed.floating and "floating base" in repr(free)
+    assert free.root_mass > 0 and fixed.root_mass == free.root_mass      # read in both, acting in one
+    with pytest.raises(ValueError, match="base must be one of 'fixed', 'floating', got 'free'"):
+        nedyn.load("solo", base="free")
+    with pytest.raises(ValueError, match="floating base"):
+        free.with_base(np.eye(4))
+
+
+@pytest.mark.parametrize("mode", ["native", "canonical"])
+def test_every_term_agrees_with_pinocchios_free_flyer(floating_robot, mode):
+    import reference
+
+    robot = floating_robot
+    q, v, a = random_states(robot, 4)
+    u_in = 10.0 * np.random.default_rng(9).normal(size=(4, robot.nv))
+    with reference.engine("pinocchio").load(robot, mode) as pin:
+        expected = {
+            "u": np.array([pin._inverse_dynamics(*s) for s in zip(q, v, a)]),
+            "g": np.array([pin._gravity(s) for s in q]),
+            "M": np.array([pin._mass_matrix(s) for s in q]),
+            "c": np.array([pin._bias(*s) - pin._gravity(s[0]) for s in zip(q, v)]),
+            "p": np.array([pin._mass_matrix(s) @ x for s, x in zip(q, v)]),
+            "qdd": np.array([pin._forward_dynamics(*s) for s in zip(q, v, u_in)]),
+        }
+    got = {"u": nedyn.ne(robot, q, v, a), "g": nedyn.gravity(robot, q), "M": nedyn.inertia(robot, q),
+           "c": nedyn.coriolis(robot, q, v), "p": nedyn.momentum(robot, q, v), "qdd": nedyn.accel(robot, q, v, u_in)}
+    errors = {k: scaled(got[k], expected[k]) for k in expected}
+    assert max(errors.values()) < BUDGET, errors
+    assert got["u"].shape == (4, robot.nv) and got["M"].shape == (4, robot.nv, robot.nv)
+
+
+def test_both_drivers_give_the_same_bits(floating_robot):
+    robot = floating_robot
+    q, v, a = random_states(robot, 70, seed=3)             # more than a chunk of the compiled kernel
+    u = newton_euler.ne_alpha(robot, q, v, a, motor_inertia=True, friction=True)
+    u_batch = newton_euler.ne_alpha(robot, q.astype(complex), v, a, motor_inertia=True, friction=True)
+    assert np.array_equal(u_batch.real, u) and not u_batch.imag.any()
+    one = nedyn.ne(robot, q[5], v[5], a[5])
+    assert one.shape == (robot.nv,) and np.array_equal(one, u[5])
+
+
+def check_base_block(robot, q):
+    """M[:6, :6] = the composite rigid body about the root origin, root frame, from the
+    body poses (root at the identity): [[m 1, -m [c]x], [m [c]x, I_c - m [c]x^2]]."""
+    q = q.copy()
+    q[:7] = (0, 0, 0, 0, 0, 0, 1)
+    T = nedyn.body_poses(robot, q)
+    masses = np.concatenate([[robot.root_mass], robot.mass])
+    coms = np.vstack([robot.root_com, np.einsum("nij,nj->ni", T[:, :3, :3], robot.com) + T[:, :3, 3]])
+    inertias = np.concatenate([[robot.root_inertia_com],
+                               np.einsum("nij,njk,nlk->nil", T[:, :3, :3], robot.inertia_com, T[:, :3, :3])])
+    m = masses.sum()
+    c = (masses[:, None] * coms).sum(0) / m if m > 0 else np.zeros(3)
+
+    def hat(x):
+        return np.array([[0, -x[2], x[1]], [x[2], 0, -x[0]], [-x[1], x[0], 0]])
+
+    I_c = sum(I - mk * hat(ck - c) @ hat(ck - c) for mk, ck, I in zip(masses, coms, inertias))
+    expected = np.block([[m * np.eye(3), -m * hat(c)], [m * hat(c), I_c - m * hat(c) @ hat(c)]])
+    assert scaled(nedyn.inertia(robot, q)[:6, :6], expected) < 1e-13
+
+
+def check_gravity_gradient(robot, q):
+    """g = the gradient of the potential energy along the coordinates of v (through integrate)."""
+    h = 1e-6
+    gradient = np.array([(nedyn.potential_energy(robot, floating.integrate(robot, q, h * e))
+                          - nedyn.potential_energy(robot, floating.integrate(robot, q, -h * e))) / (2 * h)
+                         for e in np.eye(robot.nv)])
+    assert scaled(nedyn.gravity(robot, q), gradient) < 1e-7
+
+
+def check_linear_momentum(robot, q, v):
+    """d/dt (R h) = m g for the linear momentum h = (M v)[:3] (root frame), when u = 0:
+    hdot + w x h = m R^T g, with hdot = (Mdot v + M vdot)[:3]."""
+    M = nedyn.inertia(robot, q)
+    if np.linalg.eigvalsh(M)[:, 0].min() <= 1e-9 * max(1.0, np.abs(M).max()):
+        return                                          # M singular: no forward dynamics
+    vdot = nedyn.accel(robot, q, v, np.zeros_like(v))
+    Mdot = nedyn.inertia_derivative(robot, q, v)
+    h = np.einsum("bij,bj->bi", M, v)[:, :3]
+    hdot = (np.einsum("bij,bj->bi", Mdot, v) + np.einsum("bij,bj->bi", M, vdot))[:, :3]
+    R = floating.rotation(q[:, 3:7])
+    mass = robot.root_mass + robot.mass.sum()
+    expected = mass * np.einsum("bji,j->bi", R, robot.gravity)
+    assert scaled(hdot + np.cross(v[:, 3:6], h), expected) < 1e-9
+
+
+def test_the_base_block_is_the_whole_robots_spatial_inertia(floating_robot):
+    check_base_block(floating_robot, random_states(floating_robot, 1, seed=4)[0][0])
+
+
+def test_gravity_is_the_gradient_of_the_potential_energy(floating_robot):
+    check_gravity_gradient(floating_robot, random_states(floating_robot, 1, seed=5)[0][0])
+
+
+def test_without_external_forces_only_gravity_changes_the_linear_momentum(floating_robot):
+    check_linear_momentum(floating_robot, *random_states(floating_robot, 3, seed=6)[:2])
+
+
+@given(tree=trees(), seed=seeds)
+def test_random_floating_trees(tmp_path_factory, tree, seed):
+    """Random URDF trees with a free root: Pinocchio's free flyer reading the same text,
+    the two drivers, and the identities above."""
+    import reference
+
+    path = tmp_path_factory.mktemp("tree") / "tree.urdf"
+    path.write_text(to_urdf(tree))
+    robot = nedyn.load(path, base="floating").rigid_body()
+    q, v, a = random_states(robot, 3, seed=seed)
+    with reference.engine("pinocchio").load(robot, "native") as pin:
+        for key, ours, theirs in (
+                ("u", nedyn.ne(robot, q, v, a), [pin._inverse_dynamics(*x) for x in zip(q, v, a)]),
+                ("M", nedyn.inertia(robot, q), [pin._mass_matrix(x) for x in q]),
+                ("g", nedyn.gravity(robot, q), [pin._gravity(x) for x in q])):
+            error = scaled(ours, np.array(theirs))
+            findings.record_worst("nedyn vs Pinocchio's free flyer on random trees", key, error, f"n={robot.n}")
+            assert error < ROUNDING, key
+    assert np.array_equal(newton_euler.ne_alpha(robot, q.astype(complex), v, a).real,
+                          newton_euler.ne_alpha(robot, q, v, a))
+    check_base_block(robot, q[0])
+    check_gravity_gradient(robot, q[0])
+    check_linear_momentum(robot, q, v)
+
+
+def test_a_wrench_on_the_root_link_is_its_generalised_force():
+    robot = nedyn.load("solo", base="floating")
+    q, v, a = random_states(robot, 2, seed=7)
+    w = np.random.default_rng(8).normal(size=(2, 6))
+    du = nedyn.ne(robot, q, v, a, wrench=w, wrench_frame=robot.base_link) - nedyn.ne(robot, q, v, a)
+    assert scaled(du[:, :6], w) < 1e-14 and np.abs(du[:, 6:]).max() < 1e-12
+
+
+def test_integrate_and_difference_are_pinocchios():
+    import reference
+
+    robot = nedyn.load("talos_reduced", base="floating")
+    q, v, _ = random_states(robot, 6, seed=10)
+    q1 = floating.integrate(robot, q, v, 0.7)
+    assert np.abs(np.linalg.norm(q1[:, 3:7], axis=1) - 1).max() < 1e-15
+    with reference.engine("pinocchio").load(robot, "native") as pin:
+        import pinocchio
+
+        expected = np.array([pinocchio.integrate(pin.model, a, 0.7 * b) for a, b in zip(q, v)])
+        d = np.array([pinocchio.difference(pin.model, a, b) for a, b in zip(q, q1)])
+    assert np.abs(q1[:, :3] - expected[:, :3]).max() < 1e-13 and np.abs(q1[:, 7:] - expected[:, 7:]).max() < 1e-13
+    same_rotation = np.abs(floating.rotation(q1[:, 3:7]) - floating.rotation(expected[:, 3:7])).max()
+    assert same_rotation < 1e-14
+    assert np.abs(floating.difference(robot, q, q1) - d).max() < 1e-12
+    assert np.abs(floating.difference(robot, q, q1) - 0.7 * v).max() < 1e-12
+    assert np.abs(floating.integrate(robot, q, floating.difference(robot, q, q1)) - q1).max() < 1e-13
+
+
+def test_small_rotations_take_the_series():
+    robot = nedyn.load("solo", base="floating")
+    q = np.zeros(robot.nq)
+    q[6] = 1.0
+    for angle in (0.0, 1e-9, 1e-5, 0.99e-4, 1.01e-4, 1e-3, 0.1, 3.0):
+        v = np.zeros(robot.nv)
+        v[:6] = (0.3, -0.2, 0.1, angle, 0.0, 0.0)
+        assert np.abs(floating.difference(robot, q, floating.integrate(robot, q, v)) - v).max() < 1e-15, angle
+
+
+@pytest.mark.parametrize("norm", [1 + 1e-6, 0.999, 0.0, np.nan])
+def test_a_quaternion_that_is_not_unit_is_refused_never_normalised(norm):
+    robot = nedyn.load("solo", base="floating")
+    q, v, a = random_states(robot, 3, seed=11)
+    q[1, 3:7] *= norm
+    for call in (lambda: nedyn.ne(robot, q, v, a), lambda: nedyn.gravity(robot, q),
+                 lambda: nedyn.inertia(robot, q), lambda: nedyn.body_poses(robot, q),
+                 lambda: floating.integrate(robot, q, v)):
+        with pytest.raises(ValueError, match=r"q\[3:7\] of robot 'solo' \(the base orientation.* at state #1"):
+            call()
+
+
+def test_rounding_of_a_unit_quaternion_is_accepted():
+    robot = nedyn.load("solo", base="floating")
+    q, v, a = random_states(robot, 1, seed=12)
+    q[0, 3:7] *= 1 + 1e-12
+    assert np.isfinite(nedyn.ne(robot, q, v, a)).all()
+
+
+def test_wrong_sizes_name_the_expected_shape():
+    robot = nedyn.load("solo", base="floating")
+    with pytest.raises(ValueError, match=r"q must have shape \(\.\.\., 15\)"):
+        nedyn.ne(robot, np.zeros(robot.n), np.zeros(robot.nv), np.zeros(robot.nv))
+    q = np.r_[0, 0, 0, 0, 0, 0, 1, np.zeros(robot.n)]
+    with pytest.raises(ValueError, match=r"qd must have shape \(\.\.\., 14\)"):
+        nedyn.coriolis(robot, q, np.zeros(robot.nq))
+
+
+def test_what_is_not_written_yet_says_so():
+    robot = nedyn.load("solo", base="floating")
+    q, v, _ = random_states(robot, 1)
+    with pytest.raises(NotImplementedError, match="floating base"):
+        nedyn.coriolis_matrix(robot, q, v)
+    with pytest.raises(NotImplementedError, match="floating base"):
+        nedyn.ne_modified(robot, q, v, v, v)
+    with pytest.raises(NotImplementedError, match="floating base"):
+        nedyn.simulate(robot, q[0], v[0], np.zeros(robot.nv), np.linspace(0, 0.01, 3))
+    with pytest.raises(NotImplementedError, match="method='ne' computes the same M"):
+        nedyn.inertia(robot, q, method="crba")
+
+
+def test_fixed_base_results_are_unchanged_by_the_root_inertia():
+    """The root link's inertia is read for every URDF but acts only on a floating base."""
+    fixed = nedyn.load("solo")
+    q, v, a = random_states(nedyn.load("solo", base="floating"), 4, seed=13)
+    import dataclasses
+
+    massless_root = dataclasses.replace(fixed, root_mass=0.0, root_com=np.zeros(3), root_inertia_com=np.zeros((3, 3)))
+    assert np.array_equal(nedyn.ne(fixed, q[:, 7:], v[:, 6:], a[:, 6:]),
+                          nedyn.ne(massless_root, q[:, 7:], v[:, 6:], a[:, 6:]))
