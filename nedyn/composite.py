@@ -77,6 +77,10 @@ class CompositeConstants(NamedTuple):
     mass: np.ndarray           # (n,) kg
     joint_offset: np.ndarray   # (n,) rad or m
     armature: np.ndarray       # (n,) G^2 Jm, kg m^2 or kg
+    floating: bool             # the root link a free body: six more coordinates, first
+    root_mass: float           # kg, the root link's (floating base)
+    root_vectors: np.ndarray   # (1, 1, 3): h_root = m c, root frame
+    root_matrices: np.ndarray  # (1, 1, 3, 3): the root link's rotational inertia about its origin, root frame
 
 
 _CONSTANTS: "weakref.WeakKeyDictionary[Robot, CompositeConstants]" = weakref.WeakKeyDictionary()
@@ -95,13 +99,17 @@ def constants(robot: Robot) -> CompositeConstants:
         m, c = robot.mass, robot.com
         I_body = robot.inertia_com + m[:, None, None] * (np.einsum("ni,ni->n", c, c)[:, None, None] * np.eye(3)
                                                          - np.einsum("ni,nj->nij", c, c))
+        m_root, c_root = robot.root_mass, robot.root_com
+        I_root = robot.root_inertia_com + m_root * (c_root @ c_root * np.eye(3) - np.outer(c_root, c_root))
         found = _CONSTANTS[robot] = CompositeConstants(
             np.array(robot.parent, dtype=np.int64), np.array([t == PRISMATIC for t in robot.joint_types]),
             contiguous(np.stack([robot.R_parent_joint, R_z, R_z @ z_cross, I_body], axis=1), dtype=float),
             contiguous(np.stack([robot.p_parent_joint, np.einsum("nij,nj->ni", robot.R_parent_joint, z),
                                  m[:, None] * c], axis=1), dtype=float),
             contiguous(robot.mass, dtype=float), contiguous(robot.joint_offset, dtype=float),
-            contiguous(robot.reflected_motor_inertia, dtype=float))
+            contiguous(robot.reflected_motor_inertia, dtype=float), bool(robot.floating), float(m_root),
+            contiguous((m_root * c_root).reshape(1, 1, 3), dtype=float), contiguous(I_root.reshape(1, 1, 3, 3),
+                                                                                   dtype=float))
     return found
 
 
@@ -184,21 +192,41 @@ def _rodrigues_row(R_row, A_row, B_row, s, versine):
 # -- the algorithm, one state (or a batch on the trailing axis) ----------------------
 
 @jitable
-def _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, q, sin_theta, cos_theta, qd,
-           want_m, want_c, M, C, pose, motion, composite):
-    """M(q) (if want_m) and the Christoffel C(q, qd) (if want_c) of one state, into M, C (n, n).
+def _root_axis(a):
+    """The free root's coordinate a (0..5: linear x, y, z, angular x, y, z) as a unit motion
+    at the root origin, root axes, (w, v)."""
+    e = (1.0 if a % 3 == 0 else 0.0, 1.0 if a % 3 == 1 else 0.0, 1.0 if a % 3 == 2 else 0.0)
+    return (v3.ZERO, e) if a < 3 else (e, v3.ZERO)
 
-    q, qd: the state, indexed q[i] (rad or m, per second); sin_theta, cos_theta: the sine and
-    cosine of q + joint_offset (``nedyn.trig``, computed for the batch beforehand, vectorised); pose (n, 15), motion (n, 18),
-    composite (n, 25): scratch. M in kg m^2 (kg, kg m), C in kg m^2 / s (and so on).
-    Spatial quantities of body i: base-frame axes, about the body origin p_i (``nedyn.spatial``).
+
+@jitable
+def _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, floating, root_mass, root_vectors,
+           root_matrices, q, sin_theta, cos_theta, qd, v_root, want_m, want_c, M, C, pose, motion, composite):
+    """M(q) (if want_m) and the Christoffel C(q, qd) (if want_c) of one state, into M, C (nv, nv).
+
+    q, qd: the joints' state, indexed q[i] (rad or m, per second); sin_theta, cos_theta: the
+    sine and cosine of q + joint_offset (``nedyn.trig``, computed for the batch beforehand,
+    vectorised); v_root: a floating root's body twist (v, w), indexed v_root[a] (unused for
+    a fixed base); pose (n, 15), motion (n, 18), composite (n + 1, 25): scratch (row n the
+    root's). M in kg m^2 (kg, kg m), C in kg m^2 / s (and so on); a floating root's six
+    coordinates come first.
+
+    Spatial quantities of body i: base-frame axes, about the body origin p_i
+    (``nedyn.spatial``). A floating root is a six-degree-of-freedom joint at the base
+    origin, its axes fixed in the root body (so Sdot = v_root x S); the base frame is the
+    inertial frame that coincides with the root frame at this instant (M and C do not
+    depend on the root's pose).
     """
     n = parent.shape[0]
+    base = 6 if floating else 0
+    v_base = _ZERO_6
+    if floating:
+        v_base = ((v_root[3], v_root[4], v_root[5]), (v_root[0], v_root[1], v_root[2]))
     # forward pass, base to leaves: poses, motion subspaces, velocities, body inertias
     for i in range(n):
         p = parent[i]
         if p < 0:
-            R_base_parent, origin_parent, v_parent = _IDENTITY, v3.ZERO, _ZERO_6
+            R_base_parent, origin_parent, v_parent = _IDENTITY, v3.ZERO, v_base
         else:
             R_base_parent = (_get3(pose, p, 0), _get3(pose, p, 3), _get3(pose, p, 6))
             origin_parent, v_parent = _get3(pose, p, 9), _get6(motion, p, 12)
@@ -236,6 +264,17 @@ def _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, q
             _put3(composite, i, 10, h_rate)
             _put_sym(composite, i, 13, I_rate)
             _put6(composite, i, 19, spatial.inertia_times(mass[i], h, I, v))
+    if floating:                    # the root's own inertia, into row n, where the bodies hanging from it add theirs
+        h, I = spatial.rotated_inertia(_IDENTITY, _constant_vector(root_vectors, 0, 0),
+                                       _constant_matrix(root_matrices, 0, 0))
+        composite[n, 0] = root_mass
+        _put3(composite, n, 1, h)
+        _put_sym(composite, n, 4, I)
+        if want_c:
+            h_rate, I_rate = spatial.rate(root_mass, h, I, v_base)
+            _put3(composite, n, 10, h_rate)
+            _put_sym(composite, n, 13, I_rate)
+            _put6(composite, n, 19, spatial.inertia_times(root_mass, h, I, v_base))
     # backward pass, leaves to base: each body's subtree is complete when it is reached
     if want_m:
         M[:, :] = 0.0
@@ -245,8 +284,9 @@ def _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, q
         m, h, I = composite[i, 0], _get3(composite, i, 1), _sym(composite, i, 4)
         S = _get6(motion, i, 0)
         G = spatial.inertia_times(m, h, I, S)                # Ic_i S_i
+        ii = i + base
         if want_m:
-            M[i, i] = spatial.dot(S, G) + armature[i]
+            M[ii, ii] = spatial.dot(S, G) + armature[i]
         H, F = _ZERO_6, _ZERO_6
         if want_c:
             h_rate, I_rate, momentum = _get3(composite, i, 10), _sym(composite, i, 13), _get6(composite, i, 19)
@@ -254,20 +294,33 @@ def _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, q
             X = spatial.scale(0.5, spatial.cross_force(S, momentum))
             H = spatial.add(P, spatial.scale(-1.0, X))       # Bc_i^T S_i
             F = spatial.add(spatial.inertia_times(m, h, I, _get6(motion, i, 6)), spatial.add(P, X))  # Ic Sdot + Bc S
-            C[i, i] = spatial.dot(S, F)
+            C[ii, ii] = spatial.dot(S, F)
         origin = _get3(pose, i, 9)
         j = parent[i]
         while j >= 0:               # the ancestors j of i: their S_j (and Sdot_j) at p_i
             d = v3.add(origin, v3.scale(-1.0, _get3(pose, j, 9)))
             S_j = spatial.motion_at(_get6(motion, j, 0), d)
+            jj = j + base
             if want_m:
-                M[i, j] = spatial.dot(S_j, G)
-                M[j, i] = M[i, j]
+                M[ii, jj] = spatial.dot(S_j, G)
+                M[jj, ii] = M[ii, jj]
             if want_c:
-                C[i, j] = spatial.dot(spatial.motion_at(_get6(motion, j, 6), d), G) + spatial.dot(S_j, H)
-                C[j, i] = spatial.dot(S_j, F)
+                C[ii, jj] = spatial.dot(spatial.motion_at(_get6(motion, j, 6), d), G) + spatial.dot(S_j, H)
+                C[jj, ii] = spatial.dot(S_j, F)
             j = parent[j]
+        for a in range(base):       # a floating root, the ancestor of every body: its six axes at p_i
+            S_a = _root_axis(a)
+            S_j = spatial.motion_at(S_a, origin)
+            if want_m:
+                M[ii, a] = spatial.dot(S_j, G)
+                M[a, ii] = M[ii, a]
+            if want_c:
+                Sdot_j = spatial.motion_at(spatial.cross_motion(v_base, S_a), origin)
+                C[ii, a] = spatial.dot(Sdot_j, G) + spatial.dot(S_j, H)
+                C[a, ii] = spatial.dot(S_j, F)
         p = parent[i]
+        if p < 0 and floating:
+            p = n                   # the root's row of composite
         if p >= 0:                  # the subtree of i joins its parent's, moved from p_i to p_parent
             offset = _get3(pose, i, 12)
             h_p, I_p = spatial.inertia_at(m, h, I, offset)
@@ -280,6 +333,21 @@ def _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, q
                 momentum_p = spatial.force_at(momentum, offset)
                 _add3(composite, p, 19, momentum_p[0])
                 _add3(composite, p, 22, momentum_p[1])
+    if floating:                    # the root's block: the whole robot's composite inertia, about the root origin
+        m, h, I = composite[n, 0], _get3(composite, n, 1), _sym(composite, n, 4)
+        for a in range(6):
+            S_a = _root_axis(a)
+            G = spatial.inertia_times(m, h, I, S_a)
+            if want_m:
+                for b in range(6):
+                    M[b, a] = spatial.dot(_root_axis(b), G)
+            if want_c:              # C_ba = S_b . (Ic Sdot_a + Bc S_a), Sdot_a = v_root x S_a
+                h_rate, I_rate, momentum = _get3(composite, n, 10), _sym(composite, n, 13), _get6(composite, n, 19)
+                P = spatial.scale(0.5, spatial.rate_times(h_rate, I_rate, S_a))
+                X = spatial.scale(0.5, spatial.cross_force(S_a, momentum))
+                F = spatial.add(spatial.inertia_times(m, h, I, spatial.cross_motion(v_base, S_a)), spatial.add(P, X))
+                for b in range(6):
+                    C[b, a] = spatial.dot(_root_axis(b), F)
 
 
 @jitable
@@ -342,18 +410,22 @@ def _compiled_path(*arrays) -> bool:
 def _scratch(n: int, batch: tuple, dtype) -> tuple:
     """The scratch arrays of ``_terms`` (pose, motion, composite), with the batch axes last."""
     return (np.empty((n, _POSE) + batch, dtype), np.empty((n, _MOTION) + batch, dtype),
-            np.empty((n, _COMPOSITE) + batch, dtype))
+            np.empty((n + 1, _COMPOSITE) + batch, dtype))
 
 
 def _batch_terms(c: CompositeConstants, q, qd, want_m: bool, want_c: bool):
-    """The batch driver: ``_terms`` once, on arrays whose last axis is the batch."""
-    B, n = q.shape
+    """The batch driver: ``_terms`` once, on arrays whose last axis is the batch.
+
+    q (B, nq), qd (B, nv): the robot's coordinates (a floating root's first)."""
+    B, n = q.shape[0], c.parent.shape[0]
+    nv = n + 6 if c.floating else n
     dtype = np.result_type(q, qd, float)
-    M = np.empty((B, n, n) if want_m else (1, n, n), dtype)
-    C = np.empty((B, n, n) if want_c else (1, n, n), dtype)
-    sin_theta, cos_theta = trig.sincos(q.T + c.joint_offset[:, None])
-    _terms(*c, q.T, sin_theta, cos_theta, qd.T, want_m, want_c, M.transpose(1, 2, 0), C.transpose(1, 2, 0),
-           *_scratch(n, (B,), dtype))
+    M = np.empty((B, nv, nv) if want_m else (1, nv, nv), dtype)
+    C = np.empty((B, nv, nv) if want_c else (1, nv, nv), dtype)
+    q_joint, qd_joint = q[:, q.shape[1] - n:].T, qd[:, qd.shape[1] - n:].T
+    sin_theta, cos_theta = trig.sincos(q_joint + c.joint_offset[:, None])
+    _terms(*c, q_joint, sin_theta, cos_theta, qd_joint, qd[:, :6].T, want_m, want_c, M.transpose(1, 2, 0),
+           C.transpose(1, 2, 0), *_scratch(n, (B,), dtype))
     return M, C
 
 
@@ -368,58 +440,83 @@ def _joint_sincos(Q, joint_offset):
 
 if COMPILED:
     @compiled(v3, spatial, trig)
-    def _terms_over_states(parent, prismatic, matrices, vectors, mass, joint_offset, armature, Q, QD,
-                           want_m, want_c, M, C):
-        """The compiled driver: ``_terms`` on scalars, one state after the other."""
-        B, n = Q.shape
-        pose, motion, composite = np.empty((n, _POSE)), np.empty((n, _MOTION)), np.empty((n, _COMPOSITE))
-        SIN, COS = _joint_sincos(Q, joint_offset)
+    def _terms_over_states(parent, prismatic, matrices, vectors, mass, joint_offset, armature, floating, root_mass,
+                           root_vectors, root_matrices, Q, QD, want_m, want_c, M, C):
+        """The compiled driver: ``_terms`` on scalars, one state after the other; Q (B, nq),
+        QD (B, nv), a floating root's coordinates first."""
+        B, n = Q.shape[0], parent.shape[0]
+        pose, motion, composite = np.empty((n, _POSE)), np.empty((n, _MOTION)), np.empty((n + 1, _COMPOSITE))
+        Q_joint, QD_joint = Q[:, Q.shape[1] - n:], QD[:, QD.shape[1] - n:]
+        SIN, COS = _joint_sincos(Q_joint, joint_offset)
         for k in range(B):
-            _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, Q[k], SIN[k], COS[k], QD[k],
+            _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, floating, root_mass,
+                   root_vectors, root_matrices, Q_joint[k], SIN[k], COS[k], QD_joint[k], QD[k],
                    want_m, want_c, M[k] if want_m else M[0], C[k] if want_c else C[0], pose, motion, composite)
 
     @compiled(v3, spatial, trig)
-    def _accel_over_states(parent, prismatic, matrices, vectors, mass, joint_offset, armature, Q, RHS, out, failed):
+    def _accel_over_states(parent, prismatic, matrices, vectors, mass, joint_offset, armature, floating, root_mass,
+                           root_vectors, root_matrices, coordinate_parent, Q, RHS, out, failed):
         """The compiled forward dynamics: M by ``_terms``, ``factor``, ``solve``, state by state."""
-        B, n = Q.shape
-        pose, motion, composite = np.empty((n, _POSE)), np.empty((n, _MOTION)), np.empty((n, _COMPOSITE))
-        M, b = np.empty((n, n)), np.empty(n)
-        SIN, COS = _joint_sincos(Q, joint_offset)
+        B, n, nv = Q.shape[0], parent.shape[0], RHS.shape[1]
+        pose, motion, composite = np.empty((n, _POSE)), np.empty((n, _MOTION)), np.empty((n + 1, _COMPOSITE))
+        M, b = np.empty((nv, nv)), np.empty(nv)
+        Q_joint = Q[:, Q.shape[1] - n:]
+        SIN, COS = _joint_sincos(Q_joint, joint_offset)
         for k in range(B):
-            _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, Q[k], SIN[k], COS[k], Q[k],
-                   True, False, M, M, pose, motion, composite)
-            failed[k] = factor(parent, M)
+            _terms(parent, prismatic, matrices, vectors, mass, joint_offset, armature, floating, root_mass,
+                   root_vectors, root_matrices, Q_joint[k], SIN[k], COS[k], Q_joint[k], Q[k], True, False, M, M,
+                   pose, motion, composite)
+            failed[k] = factor(coordinate_parent, M)
             b[:] = RHS[k]
-            solve(parent, M, b, out[k])
+            solve(coordinate_parent, M, b, out[k])
+
+
+_COORDINATE_PARENTS: "weakref.WeakKeyDictionary[Robot, np.ndarray]" = weakref.WeakKeyDictionary()
+
+
+def coordinate_parent(robot: Robot) -> np.ndarray:
+    """The parent of each of the nv coordinates, for the LTL factorisation: the joints'
+    tree; a floating root's six coordinates as a chain before them (its 6 x 6 block is
+    dense), the joints on the root hanging from its last (cached)."""
+    found = _COORDINATE_PARENTS.get(robot)
+    if found is None:
+        parent = np.array(robot.parent, dtype=np.int64)
+        if robot.floating:
+            parent = np.concatenate([np.arange(-1, 5), np.where(parent < 0, 5, parent + 6)])
+        found = _COORDINATE_PARENTS[robot] = parent
+    return found
 
 
 def mass_matrix(robot: Robot, q: np.ndarray) -> np.ndarray:
     """M(q) by the composite-rigid-body algorithm, with G^2 Jm on the diagonal.
 
-    q: shape (B, n), float64 (compiled driver) or complex128 (batch driver; complex-step
-    derivatives). Returns M, shape (B, n, n), kg m^2 (kg m, kg), symmetric.
+    q: shape (B, nq), float64 (compiled driver) or complex128 (batch driver; complex-step
+    derivatives). Returns M, shape (B, nv, nv), kg m^2 (kg m, kg), symmetric.
     """
     c = constants(robot)
     if _compiled_path(q):
-        M = np.empty((q.shape[0], robot.n, robot.n))
+        M = np.empty((q.shape[0], robot.nv, robot.nv))
         q = np.ascontiguousarray(q)
-        _terms_over_states(*c, q, q, True, False, M, np.empty((1, robot.n, robot.n)))
+        _terms_over_states(*c, q, q, True, False, M, np.empty((1, robot.nv, robot.nv)))
         return M
     return _batch_terms(c, q, q, True, False)[0]
 
 
 def christoffel_matrix(robot: Robot, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     """The Christoffel C(q, qd) (C_ij = sum_k Gamma_ijk qd_k, C qd = c, Mdot = C + C^T),
-    from composite inertias, their rates and momenta (module docstring).
+    from composite inertias, their rates and momenta (module docstring); with a floating
+    base, Pinocchio's computeCoriolisMatrix (the same sum, the root's axes fixed in the
+    root body: C v = c and Mdot - 2C skew, Mdot along the joints).
 
-    q, qd: shape (B, n), float64 or complex128. Returns C, shape (B, n, n), N m s/rad
-    (or the matching units of prismatic joints); rigid-body part (motor inertia is constant).
+    q, qd: shape (B, nq) and (B, nv), float64 or complex128. Returns C, shape (B, nv, nv),
+    N m s/rad (or the matching units of prismatic joints); rigid-body part (motor inertia
+    is constant).
     """
     c = constants(robot)
     if _compiled_path(q, qd):
-        C = np.empty((q.shape[0], robot.n, robot.n))
+        C = np.empty((q.shape[0], robot.nv, robot.nv))
         _terms_over_states(*c, np.ascontiguousarray(q), np.ascontiguousarray(qd), False, True,
-                           np.empty((1, robot.n, robot.n)), C)
+                           np.empty((1, robot.nv, robot.nv)), C)
         return C
     return _batch_terms(c, q, qd, False, True)[1]
 
@@ -427,20 +524,21 @@ def christoffel_matrix(robot: Robot, q: np.ndarray, qd: np.ndarray) -> np.ndarra
 def solve_inertia(robot: Robot, q: np.ndarray, rhs: np.ndarray) -> tuple:
     """x = M(q)^-1 rhs through CRBA and the sparse LTL factorisation, state by state.
 
-    q, rhs: shape (B, n), float64 or complex128 (rhs in N m or N). Returns (x, failed):
-    x shape (B, n) (rad/s^2 or m/s^2 when rhs = u - n), failed shape (B,) bool, True
+    q (B, nq), rhs (B, nv): float64 or complex128 (rhs in N m or N). Returns (x, failed):
+    x shape (B, nv) (rad/s^2 or m/s^2 when rhs = u - n), failed shape (B,) bool, True
     where M(q) is not positive definite (x is then not finite there).
     """
     c = constants(robot)
-    B, n = q.shape
+    parent = coordinate_parent(robot)
+    B, nv = rhs.shape
     if _compiled_path(q, rhs):
-        x, failed = np.empty((B, n)), np.empty(B, dtype=np.bool_)
-        _accel_over_states(*c, np.ascontiguousarray(q), np.ascontiguousarray(rhs), x, failed)
+        x, failed = np.empty((B, nv)), np.empty(B, dtype=np.bool_)
+        _accel_over_states(*c, parent, np.ascontiguousarray(q), np.ascontiguousarray(rhs), x, failed)
         return x, failed
     dtype = np.result_type(q, rhs, float)
     with np.errstate(all="ignore"):          # a failed pivot is reported through failed
         M = _batch_terms(c, q, q, True, False)[0].transpose(1, 2, 0)
-        failed = np.asarray(factor(c.parent, M)) | np.zeros(B, dtype=bool)
-        x = np.empty((B, n), dtype)
-        solve(c.parent, M, rhs.T.astype(dtype), x.T)
+        failed = np.asarray(factor(parent, M)) | np.zeros(B, dtype=bool)
+        x = np.empty((B, nv), dtype)
+        solve(parent, M, rhs.T.astype(dtype), x.T)
     return x, failed

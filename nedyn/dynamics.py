@@ -77,28 +77,22 @@ def coriolis(robot: Robot, q, qd) -> np.ndarray:
     return ne_alpha(robot, q, qd, np.zeros_like(qd), gravity=False).reshape(lead + (robot.nv,))
 
 
-def inertia(robot: Robot, q, *, method: str | None = None) -> np.ndarray:
+def inertia(robot: Robot, q, *, method: str = "crba") -> np.ndarray:
     """Inertia matrix M(q), shape (..., n, n), symmetric, with the reflected motor
     inertia G^2 Jm on the diagonal. Units kg m^2, kg m or kg.
 
     q: joint positions, shape (..., n); real, or complex (complex-step derivatives).
-    method: "crba" (the default for a fixed base): Featherstone's composite-rigid-body
-        algorithm (``nedyn.composite``), one pass over the bodies and one over the
-        ancestor pairs, O(n^2) per state on a chain and less on a tree; "ne" (the
-        default for a floating base, whose CRBA is not written yet): the lecture's
-        method, column i = NE_0(q, 0, e_i), nv NE passes per state (the reference the
-        CRBA is tested against). Both agree to rounding.
+    method: "crba" (default): Featherstone's composite-rigid-body algorithm
+        (``nedyn.composite``), one pass over the bodies and one over the ancestor pairs,
+        O(n^2) per state on a chain and less on a tree; "ne": the lecture's method,
+        column i = NE_0(q, 0, e_i), nv NE passes per state (the reference the CRBA is
+        tested against). Both agree to rounding.
     A floating base gives M of shape (..., 6 + n, 6 + n), its first 6 x 6 block the
     spatial inertia of the whole robot about the root origin, root frame.
     """
     lead, (q,) = states.broadcast(robot, q=q)
     n, batch = robot.nv, q.shape[0]
-    if method is None:
-        method = "ne" if robot.floating else "crba"
     if method == "crba":
-        if robot.floating:
-            raise NotImplementedError(f"robot {robot.name!r}: the CRBA with a floating base is not written yet; "
-                                      "method='ne' computes the same M")
         return composite.mass_matrix(robot, q).reshape(lead + (n, n))
     if method != "ne":
         raise ValueError(f"method must be 'crba' or 'ne', got {method!r}")

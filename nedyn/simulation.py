@@ -28,28 +28,11 @@ def accel(robot: Robot, q, qd, u) -> np.ndarray:
     """
     lead, (q, qd, u) = states.broadcast(robot, q=q, qd=qd, u=u)
     bias = ne(robot, q, qd, np.zeros_like(qd))
-    if robot.floating:      # M by NE columns (the floating CRBA is not written yet) and a batched solve
-        qdd, failed = _solve_floating(robot, q, u - bias)
-    else:
-        qdd, failed = composite.solve_inertia(robot, q, u - bias)
+    qdd, failed = composite.solve_inertia(robot, q, u - bias)
     if failed.any():
         raise ValueError(f"M(q) is not positive definite at sample {int(np.argmax(failed))} of the batch (a joint "
                          "that moves no mass?): no forward dynamics there")
     return qdd.reshape(lead + (robot.nv,))
-
-
-def _solve_floating(robot: Robot, q: np.ndarray, rhs: np.ndarray) -> tuple:
-    """(M(q)^-1 rhs, failed) for a floating robot, rhs (B, nv): numpy's batched solve
-    (analytic, so complex steps go through); failed (B,) True where M (its real part) is
-    not positive definite, and x is nan there."""
-    from .dynamics import inertia
-
-    M = inertia(robot, q, method="ne")
-    failed = ~(np.linalg.eigvalsh(M.real)[:, 0] > 0)
-    x = np.full(rhs.shape, np.nan, dtype=np.result_type(M, rhs))
-    if (~failed).any():
-        x[~failed] = np.linalg.solve(M[~failed], rhs[~failed][..., None])[..., 0]
-    return x, failed
 
 
 class Simulation(NamedTuple):

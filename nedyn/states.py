@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import floating
 from .robot import Robot
 
 
@@ -35,13 +36,17 @@ def size(robot: Robot, name: str) -> int:
 
 def broadcast(robot: Robot, **named) -> tuple:
     """Check joint arrays (..., nq) for q and (..., nv) for the others (both n for a fixed
-    base) and broadcast them over their leading axes.
+    base) and broadcast them over their leading axes; a floating base's quaternion in q
+    is checked (``nedyn.floating.check_quaternions``).
 
     named: name -> array-like, e.g. q=..., qd=...
     Returns (leading_shape, [arrays flattened to shape (B, size), in the given order]).
     """
     arrays = {k: as_vectors(v, size(robot, k), k, robot.name) for k, v in named.items()}
-    return broadcast_arrays(arrays)
+    lead, flat = broadcast_arrays(arrays)
+    if robot.floating and "q" in arrays:        # a floating base's orientation: a unit quaternion, checked
+        floating.check_quaternions(robot, flat[list(arrays).index("q")])
+    return lead, flat
 
 
 def broadcast_arrays(arrays: dict) -> tuple:

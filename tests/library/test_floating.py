@@ -62,10 +62,12 @@ def test_every_term_agrees_with_pinocchios_free_flyer(floating_robot, mode):
             "M": np.array([pin._mass_matrix(s) for s in q]),
             "c": np.array([pin._bias(*s) - pin._gravity(s[0]) for s in zip(q, v)]),
             "p": np.array([pin._mass_matrix(s) @ x for s, x in zip(q, v)]),
+            "C": np.array([pin._coriolis_matrix(*s) for s in zip(q, v)]),
             "qdd": np.array([pin._forward_dynamics(*s) for s in zip(q, v, u_in)]),
         }
     got = {"u": nedyn.ne(robot, q, v, a), "g": nedyn.gravity(robot, q), "M": nedyn.inertia(robot, q),
-           "c": nedyn.coriolis(robot, q, v), "p": nedyn.momentum(robot, q, v), "qdd": nedyn.accel(robot, q, v, u_in)}
+           "c": nedyn.coriolis(robot, q, v), "p": nedyn.momentum(robot, q, v), "qdd": nedyn.accel(robot, q, v, u_in),
+           "C": nedyn.coriolis_matrix(robot, q, v, method="christoffel")}
     errors = {k: scaled(got[k], expected[k]) for k in expected}
     assert max(errors.values()) < BUDGET, errors
     assert got["u"].shape == (4, robot.nv) and got["M"].shape == (4, robot.nv, robot.nv)
@@ -77,6 +79,14 @@ def test_both_drivers_give_the_same_bits(floating_robot):
     u = newton_euler.ne_alpha(robot, q, v, a, motor_inertia=True, friction=True)
     u_batch = newton_euler.ne_alpha(robot, q.astype(complex), v, a, motor_inertia=True, friction=True)
     assert np.array_equal(u_batch.real, u) and not u_batch.imag.any()
+    for term in (lambda x: nedyn.inertia(robot, x), lambda x: nedyn.coriolis_matrix(robot, x, v, method="christoffel")):
+        assert np.array_equal(term(q.astype(complex)).real, term(q))
+    # the LTL factor's square roots and divisions in complex arithmetic round differently from real ones:
+    # the two accelerations agree to rounding in the backward sense (M is ill-conditioned on a floating arm)
+    x, x_complex = nedyn.accel(robot, q, v, a), nedyn.accel(robot, q.astype(complex), v, a).real
+    M = nedyn.inertia(robot, q)
+    backward = np.abs(np.einsum("bij,bj->bi", M, x - x_complex)).max() / (np.abs(M).max() * np.abs(x).max())
+    assert backward < 1e-14
     one = nedyn.ne(robot, q[5], v[5], a[5])
     assert one.shape == (robot.nv,) and np.array_equal(one, u[5])
 
@@ -127,6 +137,20 @@ def check_linear_momentum(robot, q, v):
     assert scaled(hdot + np.cross(v[:, 3:6], h), expected) < 1e-9
 
 
+def check_factorisation(robot, q, v):
+    """The Christoffel C: C v = c, Mdot - 2C skew (Mdot along the joints: M does not depend
+    on the root's pose), and the CRBA's M the NE columns'."""
+    C = nedyn.coriolis_matrix(robot, q, v, method="christoffel")
+    assert scaled(np.einsum("bij,bj->bi", C, v), nedyn.coriolis(robot, q, v)) < 1e-12
+    N = nedyn.inertia_derivative(robot, q, v) - 2 * C
+    assert scaled(N + N.transpose(0, 2, 1), np.zeros_like(N)) < 1e-12 * max(1.0, float(np.abs(C).max()))
+    assert scaled(nedyn.inertia(robot, q), nedyn.inertia(robot, q, method="ne")) < 1e-13
+
+
+def test_the_christoffel_matrix_factorises_c_and_mdot(floating_robot):
+    check_factorisation(floating_robot, *random_states(floating_robot, 3, seed=14)[:2])
+
+
 def test_the_base_block_is_the_whole_robots_spatial_inertia(floating_robot):
     check_base_block(floating_robot, random_states(floating_robot, 1, seed=4)[0][0])
 
@@ -153,13 +177,16 @@ def test_random_floating_trees(tmp_path_factory, tree, seed):
         for key, ours, theirs in (
                 ("u", nedyn.ne(robot, q, v, a), [pin._inverse_dynamics(*x) for x in zip(q, v, a)]),
                 ("M", nedyn.inertia(robot, q), [pin._mass_matrix(x) for x in q]),
-                ("g", nedyn.gravity(robot, q), [pin._gravity(x) for x in q])):
+                ("g", nedyn.gravity(robot, q), [pin._gravity(x) for x in q]),
+                ("C", nedyn.coriolis_matrix(robot, q, v, method="christoffel"),
+                 [pin._coriolis_matrix(*x) for x in zip(q, v)])):
             error = scaled(ours, np.array(theirs))
             findings.record_worst("nedyn vs Pinocchio's free flyer on random trees", key, error, f"n={robot.n}")
             assert error < ROUNDING, key
     assert np.array_equal(newton_euler.ne_alpha(robot, q.astype(complex), v, a).real,
                           newton_euler.ne_alpha(robot, q, v, a))
     check_base_block(robot, q[0])
+    check_factorisation(robot, q, v)
     check_gravity_gradient(robot, q[0])
     check_linear_momentum(robot, q, v)
 
@@ -233,14 +260,13 @@ def test_wrong_sizes_name_the_expected_shape():
 def test_what_is_not_written_yet_says_so():
     robot = nedyn.load("solo", base="floating")
     q, v, _ = random_states(robot, 1)
-    with pytest.raises(NotImplementedError, match="floating base"):
-        nedyn.coriolis_matrix(robot, q, v)
+    for method in ("modified", "christoffel_ne"):
+        with pytest.raises(NotImplementedError, match="floating base"):
+            nedyn.coriolis_matrix(robot, q, v, method=method)
     with pytest.raises(NotImplementedError, match="floating base"):
         nedyn.ne_modified(robot, q, v, v, v)
     with pytest.raises(NotImplementedError, match="floating base"):
         nedyn.simulate(robot, q[0], v[0], np.zeros(robot.nv), np.linspace(0, 0.01, 3))
-    with pytest.raises(NotImplementedError, match="method='ne' computes the same M"):
-        nedyn.inertia(robot, q, method="crba")
 
 
 def test_fixed_base_results_are_unchanged_by_the_root_inertia():
