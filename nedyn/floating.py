@@ -124,6 +124,29 @@ def log6(quaternion: np.ndarray, translation: np.ndarray) -> np.ndarray:
     return np.concatenate([np.einsum("...ij,...j->...i", V_inverse, translation), phi], -1)
 
 
+def _ad(twist: np.ndarray, other: np.ndarray) -> np.ndarray:
+    """The Lie bracket [twist, other] of se(3), twists (..., 6) = (linear, angular):
+    (w x v' + v x w', w x w')."""
+    v, w, v2, w2 = twist[..., :3], twist[..., 3:], other[..., :3], other[..., 3:]
+    return np.concatenate([np.cross(w, v2) + np.cross(v, w2), np.cross(w, w2)], -1)
+
+
+def dexp_inverse(robot: Robot, theta, xi) -> np.ndarray:
+    """The rate of theta in q(t) = q exp(theta(t)) when q(t) moves with the body twist xi,
+    (..., nv): dexp^-1 at -theta (the increment acts on the right, in the body frame), to
+    third order in theta (what a fourth-order Lie-group Runge-Kutta needs):
+    xi + [theta, xi]/2 + [theta, [theta, xi]]/12 on a floating base's six coordinates; xi
+    itself on the joints (a flat space)."""
+    theta, xi = np.asarray(theta, dtype=float), np.asarray(xi, dtype=float)
+    if not robot.floating:
+        return xi
+    out = np.array(np.broadcast_to(xi, np.broadcast_shapes(theta.shape, xi.shape)))
+    base_theta, base_xi = theta[..., :6], xi[..., :6]
+    bracket = _ad(base_theta, base_xi)
+    out[..., :6] = base_xi + 0.5 * bracket + _ad(base_theta, bracket) / 12.0
+    return out
+
+
 def _split(robot: Robot, q, name: str) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     if q.ndim == 0 or q.shape[-1] != robot.nq:

@@ -265,8 +265,32 @@ def test_what_is_not_written_yet_says_so():
             nedyn.coriolis_matrix(robot, q, v, method=method)
     with pytest.raises(NotImplementedError, match="floating base"):
         nedyn.ne_modified(robot, q, v, v, v)
-    with pytest.raises(NotImplementedError, match="floating base"):
-        nedyn.simulate(robot, q[0], v[0], np.zeros(robot.nv), np.linspace(0, 0.01, 3))
+
+
+@pytest.mark.parametrize("name", ["solo", "talos_reduced"])
+def test_simulate_conserves_energy_to_fourth_order_and_keeps_the_quaternion_unit(name):
+    """Free motion under gravity: the energy error of RKMK4 falls 16-fold when the step
+    halves (classical RK4 on q + v dt would not even keep the quaternion unit)."""
+    robot = nedyn.load(name, base="floating").rigid_body()
+    q0, v0, _ = random_states(robot, 1, seed=15)
+    drift = []
+    for steps in (40, 80):
+        motion = nedyn.simulate(robot, q0[0], v0[0], np.zeros(robot.nv), np.linspace(0.0, 0.4, steps + 1))
+        energy = nedyn.kinetic_energy(robot, motion.q, motion.qd) + nedyn.potential_energy(robot, motion.q)
+        drift.append(np.abs(energy - energy[0]).max())
+        assert np.abs(np.linalg.norm(motion.q[:, 3:7], axis=1) - 1).max() < 1e-15
+        assert motion.q.shape == (steps + 1, robot.nq) and motion.qdd.shape == (steps + 1, robot.nv)
+    assert 12 < drift[0] / drift[1] < 20, drift
+
+
+def test_simulate_a_batch_of_floating_states_as_one_by_one():
+    robot = nedyn.load("solo", base="floating").rigid_body()
+    q0, v0, _ = random_states(robot, 2, seed=16)
+    t = np.linspace(0.0, 0.05, 6)
+    both = nedyn.simulate(robot, q0, v0, np.zeros(robot.nv), t)
+    for k in range(2):
+        one = nedyn.simulate(robot, q0[k], v0[k], np.zeros(robot.nv), t)
+        assert np.abs(both.q[:, k] - one.q).max() < 1e-14 and np.abs(both.qd[:, k] - one.qd).max() < 1e-12
 
 
 def test_fixed_base_results_are_unchanged_by_the_root_inertia():
