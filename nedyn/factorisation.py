@@ -59,26 +59,27 @@ def coriolis_matrix(robot: Robot, q, qd, *, method: str = "modified") -> np.ndar
 
     q, qd: joint positions and velocities, shape (..., n); real or complex.
     method: "modified" (default): column i = NEhat_0(q, qd, e_i, 0), De Luca and
-        Ferrajoli (fixed bases only, for now); "christoffel": the Christoffel C
+        Ferrajoli (a floating root's reference twist as ``floating.root_motion`` says);
+        "christoffel": the Christoffel C
         (Pinocchio's computeCoriolisMatrix, for a floating base too: C v = c and
         Mdot - 2C skew with v the root's body twist),
         from composite inertias, their rates and momenta in one pass over the bodies and
         one over the ancestor pairs (``nedyn.composite``); "christoffel_ne": the same C
         by Kawasaki's three-call formula, column i = 1/2 (c(qd + e_i) - c(qd) - c(e_i)),
-        2n + 1 NE passes (the reference "christoffel" is tested against).
+        2n + 1 NE passes (the reference "christoffel" is tested against; fixed bases only).
     """
     lead, (q, qd) = states.broadcast(robot, q=q, qd=qd)
     n, batch = robot.nv, q.shape[0]
     if method == "christoffel":
         return composite.christoffel_matrix(robot, q, qd).reshape(lead + (n, n))
-    if robot.floating and method in ("modified", "christoffel_ne"):
-        raise NotImplementedError(
-            f"robot {robot.name!r}: coriolis_matrix(method={method!r}) with a floating base is not written yet "
-            "(the base's velocity is a body twist, not the rate of coordinates, so Kawasaki's polarisation of c "
-            "gives no matrix with Mdot - 2C skew there); method='christoffel' is Pinocchio's computeCoriolisMatrix")
+    if robot.floating and method == "christoffel_ne":
+        raise ValueError(
+            f"robot {robot.name!r}: coriolis_matrix(method='christoffel_ne') needs a fixed base: a floating base's "
+            "velocity is a body twist, not the rate of coordinates, so Kawasaki's polarisation of c gives no matrix "
+            "with Mdot - 2C skew there; method='christoffel' is Pinocchio's computeCoriolisMatrix")
     q_cols, qd_cols = np.repeat(q, n, axis=0), np.repeat(qd, n, axis=0)
     e = np.tile(np.eye(n), (batch, 1))
-    zero = np.zeros_like(q_cols)
+    zero = np.zeros_like(qd_cols)
     if method == "modified":
         cols = ne_alpha(robot, q_cols, qd_cols, zero, qdr=e, gravity=False)
     elif method == "christoffel_ne":

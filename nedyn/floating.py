@@ -52,19 +52,28 @@ def rotation(quaternion: np.ndarray) -> np.ndarray:
     return R
 
 
-def root_motion(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, gravity: bool) -> tuple:
-    """The root body's (w, wd, a_origin) for the NE's forward pass, root frame, each (B, 3).
+def root_motion(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, gravity: bool, vr=None) -> tuple:
+    """The root body's (w, wr, wd, a_origin) for the NE's forward pass, root frame, each (B, 3).
 
-    q (B, nq), v and a (B, nv): the floating robot's state. a_origin is the classical
-    acceleration of the root origin (dv/dt + w x v), less gravity if ``gravity``: the NE's
-    a_0, as -g is for a fixed base. Checks the quaternions."""
+    q (B, nq), v and a (B, nv): the floating robot's state; vr (B, nv) or None: the
+    reference velocity of the modified NE. a_origin is the classical acceleration of the
+    root origin, dv/dt + w x v, less gravity if ``gravity``: the NE's a_0, as -g is for a
+    fixed base. In the modified NE it is dv/dt + w x v_r, with w_r the reference angular
+    velocity: the actual velocity outside, the reference one inside, as the joints' terms
+    w_p x (w_r,p x r) have it (the other split, w_r x v, loses Mdot - 2S skew: 6.7 on solo).
+    Checks the quaternions."""
     check_quaternions(robot, q)
     w, v_linear = v[:, 3:6], v[:, 0:3]
-    a_origin = a[:, 0:3] + np.cross(w, v_linear)
+    if vr is None:
+        wr = w
+        a_origin = a[:, 0:3] + np.cross(w, v_linear)
+    else:
+        wr = vr[:, 3:6]
+        a_origin = a[:, 0:3] + np.cross(w, vr[:, 0:3])
     if gravity:
         R = rotation(q[:, 3:7])
         a_origin = a_origin - np.einsum("bji,j->bi", R, robot.gravity)      # - R^T g
-    return w, a[:, 3:6], a_origin
+    return w, wr, a[:, 3:6], a_origin
 
 
 # -- SE(3) --------------------------------------------------------------------------

@@ -85,8 +85,8 @@ def ne_alpha(robot: Robot, q, qd, qdd, *, qdr=None, gravity: bool = True, wrench
     with the base's pose, twist and its derivative first (``nedyn.floating``), and u has
     shape (B, 6 + n): the root's force and moment (about the root origin, root frame) that
     produce that motion, then the joint forces. The forward pass starts from the root's
-    own velocity and acceleration, the backward pass ends with the root's wrench. The
-    modified NE (qdr) is fixed-base only for now: NotImplementedError.
+    own velocity and acceleration, the backward pass ends with the root's wrench; qdr's
+    first six are the root's reference twist (``floating.root_motion``).
     """
     if wrench is None:
         if wrench_frame is not None:
@@ -111,11 +111,9 @@ def ne_alpha(robot: Robot, q, qd, qdd, *, qdr=None, gravity: bool = True, wrench
     plain = qdr is None
     root = None
     if robot.floating:
-        if not plain:
-            raise NotImplementedError(f"robot {robot.name!r}: the modified NE (qdr) with a floating base is not "
-                                      "implemented yet")
-        root = floating.root_motion(robot, q, qd, qdd, gravity)
+        root = floating.root_motion(robot, q, qd, qdd, gravity, qdr)
         q, qd, qdd = q[:, 7:], qd[:, 6:], qdd[:, 6:]
+        qdr = None if plain else qdr[:, 6:]
     if (COMPILED and q.dtype == qd.dtype == qdd.dtype == wrench.dtype == np.float64
             and (plain or qdr.dtype == np.float64)):
         contiguous = np.ascontiguousarray
@@ -205,7 +203,7 @@ def _double(a) -> np.ndarray:
 
 
 _ZERO3 = np.zeros(3)
-_NO_ROOT = np.zeros((1, 9))
+_NO_ROOT = np.zeros((1, 12))
 _DRIVES: "weakref.WeakKeyDictionary[Robot, dict]" = weakref.WeakKeyDictionary()
 
 
@@ -223,7 +221,7 @@ def _over_batch(c: Constants, drive, q, qd, qdd, qdr, gravity: bool, wrench_body
                 root=None):
     """The batch driver: each body step once, on arrays over the batch (any dtype).
 
-    root: None for a fixed base; for a floating one the root's (w, wd, a_origin), each
+    root: None for a fixed base; for a floating one the root's (w, wr, wd, a_origin), each
     (B, 3), root frame (``floating.root_motion``): then it returns (u, f_root, mu_root),
     the root's force and moment (3-tuples of arrays), else u. wrench_body n: the wrench
     acts on the root."""
@@ -234,8 +232,7 @@ def _over_batch(c: Constants, drive, q, qd, qdd, qdr, gravity: bool, wrench_body
     if root is None:
         base = (v3.ZERO, v3.ZERO, v3.ZERO, v3.const(c.base_acceleration) if gravity else v3.ZERO)
     else:
-        w_root, wd_root, a_root = (tuple(x[:, k] for k in range(3)) for x in root)
-        base = (w_root, w_root, wd_root, a_root)
+        base = tuple(tuple(x[:, k] for k in range(3)) for x in root)        # (w, wr, wd, a)
     w, wr, wd, a, rcs = [None] * n, [None] * n, [None] * n, [None] * n, [None] * n
     # forward pass: velocities and accelerations, base to leaves
     for i, b in enumerate(c.bodies):
@@ -265,7 +262,7 @@ def _over_batch(c: Constants, drive, q, qd, qdd, qdr, gravity: bool, wrench_body
     if root is None:
         return u
     r = c.root
-    _, f_root, mu_root = ne_steps.body_force(False, r.axis, r.mass, r.com, r.inertia_com, True, *base,
+    _, f_root, mu_root = ne_steps.body_force(False, r.axis, r.mass, r.com, r.inertia_com, plain, *base,
                                              f_children[n], mu_children[n])
     return u, f_root, mu_root
 
@@ -478,7 +475,7 @@ if COMPILED:
     def _kernel(topology, packed, drive, a_base, Q, QD, QDD, QDR, plain, wrench_body, T_body_frame, W, out,
                 floating_root, ROOT, root_packed, out_root, start, stop):
         """The compiled kernel: states start..stop-1 of the batch, CHUNK at a time. With
-        floating_root, ROOT[k] holds the root's (w, wd, a_origin) at state k (the base
+        floating_root, ROOT[k] holds the root's (w, wr, wd, a_origin) at state k (the base
         row's motion) and out_root[k] receives the root's (f, mu)."""
         n = Q.shape[1]
         S = np.empty((n + 1, _ROWS * CHUNK))     # every value is written before it is read, but the base's
@@ -494,11 +491,10 @@ if COMPILED:
             if floating_root:       # the root's motion, per state; its children's force and moment from zero
                 for k in range(m):
                     state = np.uint64(k0 + k)
-                    w_root = (ROOT[state, 0], ROOT[state, 1], ROOT[state, 2])
-                    _set(base, _W, k, w_root)
-                    _set(base, _WR, k, w_root)
-                    _set(base, _WD, k, (ROOT[state, 3], ROOT[state, 4], ROOT[state, 5]))
-                    _set(base, _A, k, (ROOT[state, 6], ROOT[state, 7], ROOT[state, 8]))
+                    _set(base, _W, k, (ROOT[state, 0], ROOT[state, 1], ROOT[state, 2]))
+                    _set(base, _WR, k, (ROOT[state, 3], ROOT[state, 4], ROOT[state, 5]))
+                    _set(base, _WD, k, (ROOT[state, 6], ROOT[state, 7], ROOT[state, 8]))
+                    _set(base, _A, k, (ROOT[state, 9], ROOT[state, 10], ROOT[state, 11]))
                     _set(base, _F, k, (0.0, 0.0, 0.0))
                     _set(base, _MU, k, (0.0, 0.0, 0.0))
             for i in range(n):      # the chunk's joint values, transposed into the rows
@@ -554,9 +550,10 @@ if COMPILED:
                 com, inertia = _vec(root_packed, 0, PACK_COM), _mat(root_packed, 0, PACK_INERTIA)
                 for k in range(m):
                     w = _get(base, _W, k)
-                    _, f, mu = ne_steps.body_force(False, (0.0, 0.0, 1.0), root_packed[0, PACK_MASS], com, inertia, True,
-                                                   w, w, _get(base, _WD, k), _get(base, _A, k), _get(base, _F, k),
-                                                   _get(base, _MU, k))
+                    wr = w if plain else _get(base, _WR, k)
+                    _, f, mu = ne_steps.body_force(False, (0.0, 0.0, 1.0), root_packed[0, PACK_MASS], com, inertia,
+                                                   plain, w, wr, _get(base, _WD, k), _get(base, _A, k),
+                                                   _get(base, _F, k), _get(base, _MU, k))
                     state = np.uint64(k0 + k)
                     out_root[state, 0], out_root[state, 1], out_root[state, 2] = f
                     out_root[state, 3], out_root[state, 4], out_root[state, 5] = mu

@@ -79,6 +79,8 @@ def test_both_drivers_give_the_same_bits(floating_robot):
     u = newton_euler.ne_alpha(robot, q, v, a, motor_inertia=True, friction=True)
     u_batch = newton_euler.ne_alpha(robot, q.astype(complex), v, a, motor_inertia=True, friction=True)
     assert np.array_equal(u_batch.real, u) and not u_batch.imag.any()
+    modified = newton_euler.ne_alpha(robot, q, v, a, qdr=v[::-1])
+    assert np.array_equal(newton_euler.ne_alpha(robot, q.astype(complex), v, a, qdr=v[::-1]).real, modified)
     for term in (lambda x: nedyn.inertia(robot, x), lambda x: nedyn.coriolis_matrix(robot, x, v, method="christoffel")):
         assert np.array_equal(term(q.astype(complex)).real, term(q))
     # the LTL factor's square roots and divisions in complex arithmetic round differently from real ones:
@@ -138,13 +140,21 @@ def check_linear_momentum(robot, q, v):
 
 
 def check_factorisation(robot, q, v):
-    """The Christoffel C: C v = c, Mdot - 2C skew (Mdot along the joints: M does not depend
-    on the root's pose), and the CRBA's M the NE columns'."""
-    C = nedyn.coriolis_matrix(robot, q, v, method="christoffel")
-    assert scaled(np.einsum("bij,bj->bi", C, v), nedyn.coriolis(robot, q, v)) < 1e-12
-    N = nedyn.inertia_derivative(robot, q, v) - 2 * C
-    assert scaled(N + N.transpose(0, 2, 1), np.zeros_like(N)) < 1e-12 * max(1.0, float(np.abs(C).max()))
-    assert scaled(nedyn.inertia(robot, q), nedyn.inertia(robot, q, method="ne")) < 1e-13
+    """The Christoffel C and De Luca and Ferrajoli's S: C v = S v = c, Mdot - 2C and
+    Mdot - 2S skew (Mdot along the joints: M does not depend on the root's pose); the
+    modified NE is M qdd + S qdr + g; and the CRBA's M is the NE columns'."""
+    c, Mdot = nedyn.coriolis(robot, q, v), nedyn.inertia_derivative(robot, q, v)
+    for method in ("christoffel", "modified"):
+        C = nedyn.coriolis_matrix(robot, q, v, method=method)
+        assert scaled(np.einsum("bij,bj->bi", C, v), c) < 1e-12, method
+        N = Mdot - 2 * C
+        assert scaled(N + N.transpose(0, 2, 1), np.zeros_like(N)) < 1e-12 * max(1.0, float(np.abs(C).max())), method
+    rng = np.random.default_rng(17)
+    vr, a = rng.normal(size=(2,) + v.shape)
+    M = nedyn.inertia(robot, q)
+    expected = np.einsum("bij,bj->bi", M, a) + np.einsum("bij,bj->bi", C, vr) + nedyn.gravity(robot, q)
+    assert scaled(nedyn.ne_modified(robot, q, v, vr, a), expected) < 1e-12
+    assert scaled(M, nedyn.inertia(robot, q, method="ne")) < 1e-13
 
 
 def test_the_christoffel_matrix_factorises_c_and_mdot(floating_robot):
@@ -257,14 +267,11 @@ def test_wrong_sizes_name_the_expected_shape():
         nedyn.coriolis(robot, q, np.zeros(robot.nq))
 
 
-def test_what_is_not_written_yet_says_so():
+def test_kawasakis_polarisation_is_refused_with_the_reason():
     robot = nedyn.load("solo", base="floating")
     q, v, _ = random_states(robot, 1)
-    for method in ("modified", "christoffel_ne"):
-        with pytest.raises(NotImplementedError, match="floating base"):
-            nedyn.coriolis_matrix(robot, q, v, method=method)
-    with pytest.raises(NotImplementedError, match="floating base"):
-        nedyn.ne_modified(robot, q, v, v, v)
+    with pytest.raises(ValueError, match="needs a fixed base: a floating base's velocity is a body twist"):
+        nedyn.coriolis_matrix(robot, q, v, method="christoffel_ne")
 
 
 @pytest.mark.parametrize("name", ["solo", "talos_reduced"])
