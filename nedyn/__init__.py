@@ -15,6 +15,7 @@ from . import trajectory
 from .dynamics import Contributions, contributions, coriolis, friction, gravity, inertia, kinetic_energy, momentum, ne
 from .errors import ModelError
 from .factorisation import coriolis_matrix, inertia_derivative, ne_modified
+from .floating import difference, integrate
 from .kinematics import body_poses, link_poses, potential_energy
 from .simulation import Simulation, accel, simulate
 from .loading import builtin_models, load
@@ -24,7 +25,8 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Contributions", "DHJoint", "DHTable", "ModelError", "Robot", "Simulation", "accel", "body_poses",
-    "builtin_models", "contributions", "coriolis", "coriolis_matrix", "friction", "gravity", "inertia",
+    "builtin_models", "contributions", "coriolis", "coriolis_matrix", "difference", "friction", "gravity", "inertia",
+    "integrate",
     "inertia_derivative", "kinetic_energy", "link_poses", "load", "momentum", "ne", "ne_modified",
     "potential_energy", "read_dh_toml", "robot_from_dh", "simulate", "trajectory",
 ]

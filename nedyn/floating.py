@@ -32,7 +32,7 @@ def check_quaternions(robot: Robot, q: np.ndarray, name: str = "q") -> None:
     if bad.any():
         k = int(np.argmax(bad))
         raise ValueError(f"{name}[3:7] of robot {robot.name!r} (the base orientation, a unit quaternion "
-                         f"(qx, qy, qz, qw)) has norm {norm[k]!r} at state #{k}: it must be 1 within "
+                         f"(qx, qy, qz, qw)) has norm {float(norm[k])!r} at state #{k}: it must be 1 within "
                          f"{QUATERNION_TOL:g} (nedyn never normalises it; normalise it yourself)")
 
 
