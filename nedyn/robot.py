@@ -211,6 +211,13 @@ class Robot:
         return self.n + 6 if self.floating else self.n
 
     @property
+    def velocity_names(self) -> tuple:
+        """A name per velocity coordinate, nv of them: a floating base's six ("base v_x" ..
+        "base w_z", the root's twist in its own frame), then the joints'."""
+        base = ("base v_x", "base v_y", "base v_z", "base w_x", "base w_y", "base w_z") if self.floating else ()
+        return base + self.joint_names
+
+    @property
     def is_prismatic(self) -> np.ndarray:
         """Boolean array, shape (n,): True for prismatic joints (De Luca's sigma)."""
         return np.array([t == PRISMATIC for t in self.joint_types])

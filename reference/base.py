@@ -220,16 +220,21 @@ class Instance:
         try:
             return np.linalg.solve(self._mass_matrix(q), u - self._bias(q, qd))
         except np.linalg.LinAlgError:
-            return np.full(self.robot.n, np.nan)
+            return np.full(self.robot.nv, np.nan)
 
     def _coriolis_matrix(self, q, qd):
         """The Christoffel C by Kawasaki's formula over the engine's own c = bias - gravity:
         column i = 1/2 (c(qd + e_i) - c(qd) - c(e_i)) (a witness derived from the engine's
-        bias forces: ``Engine.derived``)."""
+        bias forces: ``Engine.derived``). Not with a floating base: its velocity is a body
+        twist, not the rate of coordinates, and the polarisation gives no C with Mdot - 2C skew."""
+        if self.robot.floating:
+            raise Unsupported(f"{self.engine.name} exposes no Coriolis matrix, and Kawasaki's polarisation of its "
+                              "bias forces is no Christoffel matrix with a floating base (a body twist is not the "
+                              "rate of coordinates)")
         gravity = self._gravity(q)
 
         def c(v):
             return self._bias(q, v) - gravity
 
         c_qd = c(qd)
-        return np.column_stack([0.5 * (c(qd + e) - c_qd - c(e)) for e in np.eye(self.robot.n)])
+        return np.column_stack([0.5 * (c(qd + e) - c_qd - c(e)) for e in np.eye(self.robot.nv)])

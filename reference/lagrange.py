@@ -350,6 +350,9 @@ class LagrangeEngine(Engine):
         return "nedyn's Euler-Lagrange witness"
 
     def _open(self, robot, mode):
+        if robot.floating:
+            raise Unsupported("the Euler-Lagrange witness is written for fixed bases (its coordinates are the joints'; "
+                              "a floating base's twist is not the rate of coordinates)")
         if mode == "canonical":
             return LagrangeInstance(self, robot, mode, _robot_model(robot))
         try:

@@ -26,6 +26,15 @@ Traps handled (each with a test in tests/engines/test_engine_traps.py that fails
   Native reads the file so; ``MujocoEngine(fusestatic=False)`` is the ablation that keeps
   such links as bodies (``massless_fused_links`` names them).
 
+- A floating base is a free joint on the root link's body (added with ``MjSpec`` to the
+  file's own model in native mode, and in the canonical build). Its coordinates are not
+  nedyn's: qpos has the quaternion scalar first (w, x, y, z); qvel has the root origin's
+  linear velocity in the **world** frame and the angular velocity in the body frame, so
+  qacc's linear part is the world-frame acceleration R (dv/dt + w x v) of nedyn's body
+  twist v; and qfrc's linear part is a world-frame force. The adapter converts every
+  input and answer both ways (T = diag(R, 1, 1): v_mujoco = T v, u = T^T qfrc,
+  M = T^T M_mujoco T). MuJoCo's C by Kawasaki's formula is Unsupported there.
+
 canonical: the model built with ``mujoco.MjSpec`` from the Robot: one body per
 joint at the joint placement, a hinge or slide about the joint axis, explicit
 inertial (mass, centre of mass, full inertia), armature; joint offsets added to q.
@@ -112,7 +121,12 @@ class MujocoEngine(Engine):
                 root = stripped(robot_urdf_path(robot, "MuJoCo"))
                 if not self.fusestatic:        # the ablation: keep fixed links as bodies of their own
                     root.insert(0, etree.fromstring('<mujoco><compiler fusestatic="false"/></mujoco>'))
-                model = mujoco.MjModel.from_xml_string(to_text(root))
+                if robot.floating:             # the file's model, its root link's body given a free joint
+                    spec = mujoco.MjSpec.from_string(to_text(root))
+                    spec.worldbody.first_body().add_freejoint(name=FREE_JOINT)
+                    model = spec.compile()
+                else:
+                    model = mujoco.MjModel.from_xml_string(to_text(root))
                 note = None
             else:
                 model, note = _canonical_model(mujoco, robot, self.raw_inertia)
@@ -148,6 +162,7 @@ def _canonical_model(mujoco, robot, raw_inertia: bool) -> tuple:
 
 # MuJoCo adds a fused body's inertia only when its mass is at least mjMINVAL
 MJMINVAL = 1e-15
+FREE_JOINT = "nedyn_free_root"      # the free joint the adapter gives a floating robot's root body
 
 
 def massless_fused_links(root) -> tuple:
@@ -173,35 +188,61 @@ def _quat(R: np.ndarray) -> np.ndarray:
     return q
 
 
+def _inertial_parts(robot) -> list:
+    """(body name, what it is, mass, com, inertia about com) of every moving body of the
+    canonical build: the bodies of the joints, and a floating robot's root first."""
+    parts = [(name, f"the body of joint {robot.joint_names[i]!r}", robot.mass[i], robot.com[i], robot.inertia_com[i])
+             for i, name in enumerate(body_names(robot))]
+    if robot.floating:
+        parts.insert(0, (_root_body(robot), f"the root link {robot.base_link!r}", robot.root_mass, robot.root_com,
+                         robot.root_inertia_com))
+    return parts
+
+
+def _root_body(robot) -> str:
+    """The canonical build's name of a floating robot's root body: its root link's, unless
+    that is "world", MuJoCo's name of the world body (the UR arms' URDFs root there)."""
+    return robot.base_link if robot.base_link != "world" else "nedyn_root"
+
+
 def _write_inertias(mujoco, model, robot) -> None:
     """The robot's inertial parameters, written into a compiled model."""
-    for i, name in enumerate(body_names(robot)):
+    for name, what, mass, com, inertia in _inertial_parts(robot):
         k = model.body(name).id
-        moments, axes = np.linalg.eigh(robot.inertia_com[i])
+        moments, axes = np.linalg.eigh(inertia)
         if moments.min() < -INERTIA_RTOL * max(float(np.abs(moments).max()), np.finfo(float).tiny):
-            raise Unsupported(f"MuJoCo cannot hold the inertia of the body of joint {robot.joint_names[i]!r} of "
+            raise Unsupported(f"MuJoCo cannot hold the inertia of {what} of "
                               f"{robot.name}: a principal moment is negative ({moments.tolist()})")
         if np.linalg.det(axes) < 0:
             axes[:, 0] = -axes[:, 0]
-        model.body_mass[k] = robot.mass[i]
-        model.body_ipos[k] = robot.com[i]
+        model.body_mass[k] = mass
+        model.body_ipos[k] = com
         model.body_inertia[k] = np.maximum(moments, 0.0)   # eigh may give -1e-20 for a zero moment
         model.body_iquat[k] = _quat(axes)
     mujoco.mj_setConst(model, mujoco.MjData(model))
+
+
+def _explicit_inertial(body, mass, com, inertia, placeholder: bool) -> None:
+    body.explicitinertial = True
+    body.mass = 1.0 if placeholder else float(mass)
+    body.ipos = com
+    I = np.eye(3) if placeholder else inertia
+    body.fullinertia = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
 
 
 def _canonical_spec(mujoco, robot, placeholder: bool = False):
     spec = mujoco.MjSpec()
     spec.modelname = robot.name
     bodies, names = [], body_names(robot)
+    base = spec.worldbody
+    if robot.floating:                  # the root link, a free body
+        base = spec.worldbody.add_body(name=_root_body(robot))
+        _explicit_inertial(base, robot.root_mass, robot.root_com, robot.root_inertia_com, placeholder)
+        base.add_freejoint(name=FREE_JOINT)
     for i, name in enumerate(robot.joint_names):
-        parent = spec.worldbody if robot.parent[i] < 0 else bodies[robot.parent[i]]
+        parent = base if robot.parent[i] < 0 else bodies[robot.parent[i]]
         body = parent.add_body(name=names[i], pos=robot.p_parent_joint[i], quat=_quat(robot.R_parent_joint[i]))
-        body.explicitinertial = True
-        body.mass = 1.0 if placeholder else float(robot.mass[i])
-        body.ipos = robot.com[i]
-        I = np.eye(3) if placeholder else robot.inertia_com[i]
-        body.fullinertia = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
+        _explicit_inertial(body, robot.mass[i], robot.com[i], robot.inertia_com[i], placeholder)
         kind = mujoco.mjtJoint.mjJNT_SLIDE if robot.joint_types[i] == "prismatic" else mujoco.mjtJoint.mjJNT_HINGE
         body.add_joint(name=name, type=kind, axis=robot.axis[i], armature=float(robot.reflected_motor_inertia[i]),
                        damping=float(robot.gear_ratio[i] ** 2 * robot.viscous[i]))
@@ -217,12 +258,44 @@ class MujocoInstance(Instance):
             joints = [model.joint(name) for name in robot.joint_names]
         except KeyError as e:
             raise Unsupported(f"MuJoCo's model of {robot.name!r} has no joint {e}") from None
-        if model.nv != robot.n:
+        if model.nv != robot.nv:
             raise Unsupported(f"MuJoCo's model of {robot.name!r} has {model.nv} degrees of freedom, "
-                              f"nedyn {robot.n}")
+                              f"nedyn {robot.nv}")
         self._qpos = np.array([model.jnt_qposadr[j.id] for j in joints])
         self._dof = np.array([model.jnt_dofadr[j.id] for j in joints])
         self._offset = np.asarray(robot.joint_offset) if mode == "canonical" else np.zeros(robot.n)
+        self._free = None               # a floating root: (qpos address, dof address) of its free joint
+        if robot.floating:
+            free = model.joint(FREE_JOINT)
+            self._free = (int(model.jnt_qposadr[free.id]), int(model.jnt_dofadr[free.id]))
+            self._dof = np.concatenate([np.arange(self._free[1], self._free[1] + 6), self._dof])
+
+    # -- a floating root's coordinates: nedyn's body twist, MuJoCo's world-frame linear velocity
+
+    def _rotation(self, q):
+        """The root's rotation R (3, 3) of nedyn's q, or None for a fixed base."""
+        if self._free is None:
+            return None
+        from nedyn.floating import rotation
+        return rotation(np.asarray(q, dtype=float)[3:7])
+
+    @staticmethod
+    def _to_mujoco(R, x):
+        """A velocity or acceleration-like vector of nedyn's (the base's linear part in the
+        root frame) with the linear part in the world frame (T x), or a force's T^-T."""
+        x = np.array(x, dtype=float)
+        if R is not None:
+            x[:3] = R @ x[:3]
+        return x
+
+    @staticmethod
+    def _to_nedyn(R, x):
+        """MuJoCo's generalised force (linear part in the world) as nedyn's (T^T x), or a
+        world-frame velocity's T^-1."""
+        x = np.array(x, dtype=float)
+        if R is not None:
+            x[:3] = R.T @ x[:3]
+        return x
 
     def _run(self, step) -> None:
         """step(model, data), its warnings ("Inertia matrix is too close to singular") kept in
@@ -234,22 +307,34 @@ class MujocoInstance(Instance):
             self.mj.set_mju_user_warning(None)
 
     def _set(self, q, qd=None):
-        d = self.data
+        """MuJoCo's state of nedyn's (q, qd); returns R, the root's rotation (None if fixed)."""
+        d, q = self.data, np.asarray(q, dtype=float)
         d.qpos[:] = self.model.qpos0
-        d.qpos[self._qpos] = np.asarray(q) + self._offset
+        R = self._rotation(q)
+        if R is not None:               # position, then the quaternion scalar first
+            a = self._free[0]
+            d.qpos[a:a + 3], d.qpos[a + 3:a + 7] = q[0:3], (q[6], q[3], q[4], q[5])
+            q = q[7:]
+        d.qpos[self._qpos] = q + self._offset
         d.qvel[:] = 0.0
         if qd is not None:
-            d.qvel[self._dof] = qd
+            d.qvel[self._dof] = self._to_mujoco(R, qd)
         d.qfrc_applied[:] = 0.0
+        return R
 
     def _inverse_dynamics(self, q, qd, qdd):
-        self._set(q, qd)
+        R = self._set(q, qd)
+        qacc = np.array(qdd, dtype=float)
+        if R is not None:               # d/dt of the world-frame velocity R v: R (dv/dt + w x v)
+            qacc[:3] = R @ (qacc[:3] + np.cross(qd[3:6], qd[:3]))
         self.data.qacc[:] = 0.0
-        self.data.qacc[self._dof] = qdd
+        self.data.qacc[self._dof] = qacc
         self._run(self.mj.mj_inverse)      # not mj_forward: it would overwrite qacc
-        return self.data.qfrc_inverse[self._dof].copy()
+        return self._to_nedyn(R, self.data.qfrc_inverse[self._dof])
 
     def _bias(self, q, qd):
+        if self._free is not None:      # MuJoCo's bias is for its coordinates: the inverse at zero acceleration
+            return self._inverse_dynamics(q, np.zeros(self.robot.nv) if qd is None else qd, np.zeros(self.robot.nv))
         self._set(q, qd)
         self._run(self.mj.mj_forward)
         return self.data.qfrc_bias[self._dof].copy()
@@ -258,21 +343,31 @@ class MujocoInstance(Instance):
         return self._bias(q, None)
 
     def _mass_matrix(self, q):
-        self._set(q)
+        R = self._set(q)
         self._run(self.mj.mj_forward)
         M = np.zeros((self.model.nv, self.model.nv))
         self.mj.mj_fullM(self.model, self.data, M)
-        return M[np.ix_(self._dof, self._dof)]
+        M = M[np.ix_(self._dof, self._dof)]
+        if R is not None:               # T^T M T, T = diag(R, 1, 1)
+            M[:3, :] = R.T @ M[:3, :]
+            M[:, :3] = M[:, :3] @ R
+        return M
 
     def _forward_dynamics(self, q, qd, u):
-        self._set(q, qd)
-        self.data.qfrc_applied[self._dof] = u
+        R = self._set(q, qd)
+        self.data.qfrc_applied[self._dof] = self._to_mujoco(R, u)       # T^-T u: the force in the world frame
         self._run(self.mj.mj_forward)
-        return self.data.qacc[self._dof].copy()
+        qdd = self._to_nedyn(R, self.data.qacc[self._dof])
+        if R is not None:               # dv/dt = R^T a_world - w x v
+            qdd[:3] -= np.cross(qd[3:6], qd[:3])
+        return qdd
 
     def rk4(self, q0, qd0, u, timestep: float, steps: int) -> tuple:
         """MuJoCo's own RK4 integrator from (q0, qd0) under constant joint forces u:
-        the state (q, qd) after steps steps of timestep seconds, nedyn's joint order."""
+        the state (q, qd) after steps steps of timestep seconds, nedyn's joint order
+        (fixed bases: a floating one's state would need MuJoCo's coordinates converted back)."""
+        if self._free is not None:
+            raise Unsupported("MuJoCo's rk4 comparison is written for fixed bases")
         self.model.opt.integrator = self.mj.mjtIntegrator.mjINT_RK4
         self.model.opt.timestep = timestep
         self._set(q0, qd0)

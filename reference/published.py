@@ -49,6 +49,8 @@ class PublishedEngine(Engine):
         return "stored figures"
 
     def _open(self, robot, mode):
+        if robot.floating:
+            raise Unsupported("the published figures are of robots with their base fixed")
         found = figures(robot.name)
         if not found:
             raise Unsupported(f"no published figures are stored for {robot.name!r}")

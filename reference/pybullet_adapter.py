@@ -31,6 +31,17 @@ Traps handled (each with a test in tests/engines/test_engine_traps.py that fails
 canonical: a URDF written from the Robot (``urdf_text.from_robot``), loaded the same
 way; joint offsets are added to q.
 
+A floating base (``useFixedBase=False``) is Unsupported, for what PyBullet 3.2.7 does with
+it (measured in tests/engines/test_floating_engines.py): ``calculateInverseDynamics``
+takes the base as q = (position, quaternion), converts the quaternion to roll, pitch,
+yaw (``getEulerFromQuaternion``, R = Rz Ry Rx) and its inverse-dynamics tree composes them
+as Rx Ry Rz, another rotation unless the base turns about one axis (gravity alone: equal
+to nedyn's at the identity and at single-axis turns, and at nedyn's rotation Rx Ry Rz of
+PyBullet's angles to 5e-16 elsewhere); its base velocities match neither body nor world
+twists; with ``flags=1`` it returns NaN and corrupts the heap (the process aborts).
+Repairing its input would check nedyn against nedyn's guess, so it answers for fixed bases
+only (``FLOATING_REASON``).
+
 ``PybulletEngine(prediagonalise=True)`` writes every inertia in its principal axes
 (computed in double precision): PyBullet's own diagonalisation then has nothing to do,
 which tells whether a 1e-9 disagreement comes from it.
@@ -53,6 +64,11 @@ from .urdf_text import from_robot, robot_urdf_path, stripped, to_text
 
 _ZERO_INERTIAL = ('<inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/>'
                   '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>')
+
+
+FLOATING_REASON = ("PyBullet's inverse dynamics with a floating base composes the base orientation's roll, pitch "
+                   "and yaw in the wrong order (Rx Ry Rz of the angles of R = Rz Ry Rx) and its base velocities are "
+                   "neither body nor world twists: not a witness for floating bases")
 
 
 class FileFindings(NamedTuple):
@@ -234,6 +250,8 @@ class PybulletEngine(Engine):
         return out + [diagonalises]
 
     def _open(self, robot, mode):
+        if robot.floating:
+            raise Unsupported(FLOATING_REASON)
         if mode == "native":      # the file as written: only visuals and collisions stripped
             text = prepared(stripped(robot_urdf_path(robot, "PyBullet")), robot.name, **self.repairs)
         else:                     # nedyn's Robot: explicit inertials, refused where PyBullet would zero one

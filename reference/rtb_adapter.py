@@ -85,6 +85,8 @@ class RtbEngine(Engine):
                          "rne_python agrees)", {"python": True}, mode, None, "engine")]
 
     def _open(self, robot, mode):
+        if robot.floating:
+            raise Unsupported("robotics-toolbox-python's DHRobot has a fixed base: no floating-base dynamics")
         convention, rows = _rows(robot)          # Unsupported for URDF robots, before the import
         import roboticstoolbox as rtb
         from spatialmath import SE3
