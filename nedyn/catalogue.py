@@ -9,6 +9,14 @@ collides (two files of one package), each keeps its full file name (``ur3.urdf``
 
 example-robot-data is found through its installed distribution; without it only the
 built-in models have names.
+
+Mobile robots (``Entry.mobile``: legged, humanoid or flying, the robots whose users run
+them with a free base) are decided per example-robot-data package from what the robot
+is, as its description says (``MOBILE``): the quadrupeds, bipeds, humanoids and aerial
+robots. Wheeled bases (PR2, TIAGo: their SRDFs declare a planar joint), arms, hands,
+pendulums and the Alex upper body on its stand are not. Every SRDF of the wheel that
+declares a floating virtual joint, or gives a free flyer's "root_joint" in a pose,
+belongs to a package marked mobile (tests/library/test_catalogue.py checks it).
 """
 
 from __future__ import annotations
@@ -23,6 +31,21 @@ from pathlib import Path
 ERD = "example-robot-data"
 ERD_ROBOTS = "cmeel.prefix/share/example-robot-data/robots"
 
+# example-robot-data package -> what kind of mobile robot it holds
+MOBILE = {
+    "a1_description": "quadruped", "anymal_b_simple_description": "quadruped",
+    "anymal_c_simple_description": "quadruped", "b1_description": "quadruped", "go1_description": "quadruped",
+    "go2_description": "quadruped", "hyq_description": "quadruped", "laikago_description": "quadruped",
+    "quadruped_description": "quadruped", "solo_description": "quadruped", "centauro_description": "quadruped",
+    "bolt_description": "biped", "alexander_description": "biped",
+    "g1_description": "humanoid", "human_description": "humanoid", "icub_description": "humanoid",
+    "romeo_description": "humanoid", "simple_humanoid_description": "humanoid", "talos_data": "humanoid",
+    "borinot_description": "flying", "hextilt_description": "flying", "hector_description": "flying",
+    "iris_description": "flying",
+}
+# models of a mobile package that are not mobile themselves
+NOT_MOBILE = {"talos_left_arm": "an arm of TALOS on its own"}
+
 
 @dataclasses.dataclass(frozen=True)
 class Entry:
@@ -32,6 +55,13 @@ class Entry:
     path: Path
     origin: str        # "nedyn" or "example-robot-data <version>"
     relative: str      # the file relative to its collection, e.g. ur_description/urdf/ur5_robot.urdf
+
+    @property
+    def mobile(self) -> str | None:
+        """The kind of mobile robot it is ("quadruped", "biped", "humanoid", "flying"), or None."""
+        if self.origin == "nedyn" or self.name in NOT_MOBILE:
+            return None
+        return MOBILE.get(self.relative.split("/")[0])
 
 
 def erd_robots_dir() -> Path | None:

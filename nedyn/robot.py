@@ -211,10 +211,11 @@ class Robot:
         return self.n + 6 if self.floating else self.n
 
     @property
-    def velocity_names(self) -> tuple:
-        """A name per velocity coordinate, nv of them: a floating base's six ("base v_x" ..
-        "base w_z", the root's twist in its own frame), then the joints'."""
-        base = ("base v_x", "base v_y", "base v_z", "base w_x", "base w_y", "base w_z") if self.floating else ()
+    def dof_names(self) -> tuple:
+        """A name per degree of freedom (velocity, acceleration or force coordinate), nv of
+        them: a floating base's six ("base x" .. "base rz": along and about the root
+        frame's axes), then the joints'."""
+        base = ("base x", "base y", "base z", "base rx", "base ry", "base rz") if self.floating else ()
         return base + self.joint_names
 
     @property

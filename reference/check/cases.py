@@ -35,10 +35,11 @@ class Case:
         """What the JSON and the report say of the model."""
         robot = self.robot
         with np.errstate(over="ignore"):         # absurd masses sum to inf: say so, do not warn
-            mass = float(robot.mass.sum())
+            mass = float(robot.mass.sum() + (robot.root_mass if robot.floating else 0.0))   # a free root moves too
         return {"name": robot.name, "spec": self.spec, "file": str(robot.path) if robot.path else None,
                 "sha256": fingerprint(robot.path), "joints": robot.n, "types": robot.joint_summary,
-                "shape": "chain" if robot.is_chain else "tree", "mass": mass, "source": robot.source}
+                "shape": "chain" if robot.is_chain else "tree", "mass": mass, "source": robot.source,
+                **({"base": "floating", "root_mass": robot.root_mass} if robot.floating else {})}
 
     @property
     def lint(self) -> list:
@@ -63,7 +64,7 @@ def unique_labels(cases: list) -> list:
     files = [os.path.realpath(c.robot.path) if c.robot.path else None for c in cases]
     seen = {}
     for case, file in zip(cases, files):
-        key = file or case.spec
+        key = (file or case.spec, case.robot.base_type)       # a file may be checked fixed and floating
         if key in seen:
             raise ValueError(f"model {case.spec!r} is given twice (as {seen[key]!r} too)")
         seen[key] = case.spec
@@ -74,7 +75,7 @@ def unique_labels(cases: list) -> list:
     for label, ks in by_label.items():
         if len(ks) < 2:
             continue
-        paths = {k: files[k] for k in ks if files[k] and cases[k].spec not in catalogue()}
+        paths = {k: files[k] for k in ks if files[k] and split_spec(cases[k].spec)[0] not in catalogue()}
         for k, path in paths.items():
             parts = path.split(os.sep)
             others = [p.split(os.sep) for j, p in paths.items() if j != k]
@@ -83,20 +84,42 @@ def unique_labels(cases: list) -> list:
     return out
 
 
-def build_case(spec, samples: int, seed: int) -> Case:
-    """The case of a model name or path. Raises nedyn.ModelError for a model that cannot be read."""
-    robot = nedyn.load(spec)
-    label = str(spec) if str(spec) in catalogue() else robot.name
-    return Case(label, str(spec), robot, sample(robot, samples, seed), samples, seed)
+FLOATING_SUFFIX = "@floating"
 
 
-def default_cases(samples: int, seed: int) -> list:
+def split_spec(spec, base: str = "fixed") -> tuple:
+    """(model, base) of a spec: "talos_reduced@floating" is talos_reduced with a floating
+    base, whatever ``base`` says; otherwise ``base``."""
+    text = str(spec)
+    if text.endswith(FLOATING_SUFFIX):
+        return text[: -len(FLOATING_SUFFIX)], "floating"
+    return text, base
+
+
+def build_case(spec, samples: int, seed: int, base: str = "fixed") -> Case:
+    """The case of a model name or path, its base fixed or floating (``split_spec``); a
+    floating case is labelled "NAME@floating" and seeded by that label. Raises
+    nedyn.ModelError for a model that cannot be read."""
+    model, base = split_spec(spec, base)
+    robot = nedyn.load(model, base=base)
+    label = model if model in catalogue() else robot.name
+    if robot.floating:
+        label += FLOATING_SUFFIX
+        spec = model + FLOATING_SUFFIX
+    return Case(label, str(spec), robot, sample(robot, samples, seed, label if robot.floating else None), samples,
+                seed)
+
+
+def default_cases(samples: int, seed: int, bases: tuple = ("fixed", "floating")) -> list:
     """A case for every catalogue model nedyn loads (the built-in DH models and every
-    example-robot-data URDF); the files nedyn refuses (``nedyn models`` lists them) are left out."""
+    example-robot-data URDF), its base fixed, and a second with its base floating for the
+    mobile ones (legged, humanoid, flying: ``Entry.mobile``); the files nedyn refuses
+    (``nedyn models`` lists them) are left out. bases: which of the two kinds of case."""
     cases = []
-    for name in catalogue():
-        try:
-            cases.append(build_case(name, samples, seed))
-        except nedyn.ModelError:
-            continue
+    for name, entry in catalogue().items():
+        for base in [b for b in ("fixed", "floating") if b in bases and (b == "fixed" or entry.mobile)]:
+            try:
+                cases.append(build_case(name, samples, seed, base))
+            except nedyn.ModelError:
+                continue
     return unique_labels(cases)

@@ -24,6 +24,10 @@ def add_check_arguments(ck: argparse.ArgumentParser) -> None:
     ck.add_argument("models", metavar="MODEL", nargs="*",
                     help="names or paths (default: every built-in and example-robot-data model nedyn loads)")
     ck.add_argument("--engines", metavar="NAME[,NAME...]", help=", ".join(registry.names()))
+    ck.add_argument("--base", choices=("fixed", "floating"),
+                    help="the models' base: fixed (the default for models given), or floating (the root link a "
+                         "free body; MODEL@floating says it for one model); without models, the default set has "
+                         "both, the floating one for the mobile robots, and --base picks one of them")
     ck.add_argument("--mode", choices=list(MODES), default="both")
     ck.add_argument("--samples", type=int, default=8, help="random states of each kind per model (default 8)")
     ck.add_argument("--seed", type=int, default=0)
@@ -118,8 +122,10 @@ def _validated(args) -> tuple:
             raise ValueError(f"--baseline {args.baseline}: no such file (write one with --update-baseline)")
         old = baseline.read_baseline(args.baseline)
     if not args.models:
-        return engines, default_cases(args.samples, args.seed), old
-    return engines, unique_labels([build_case(m, args.samples, args.seed) for m in args.models]), old
+        bases = (args.base,) if args.base else ("fixed", "floating")
+        return engines, default_cases(args.samples, args.seed, bases), old
+    return engines, unique_labels([build_case(m, args.samples, args.seed, args.base or "fixed")
+                                   for m in args.models]), old
 
 
 def _engines(option: str | None) -> tuple:

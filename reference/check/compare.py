@@ -130,7 +130,7 @@ def backward_errors(robot, qdd, s) -> dict:
     rel = np.where(np.isfinite(rel), rel, np.inf)
     k = int(np.argmax(rel))
     return {"max_abs_err": float(residual.max()), "max_rel_err": float(rel.max()), "worst_state": s.labels[k],
-            "worst_joint": robot.velocity_names[int(np.argmax(residual[k]))],
+            "worst_joint": robot.dof_names[int(np.argmax(residual[k]))],
             "error_by_joint": [float(x) for x in (residual / scale[:, None]).max(axis=0)],
             "error_by_state": [float(x) for x in rel], "deviation": Deviation(tuple(s.labels), signed, scale)}
 
@@ -150,10 +150,10 @@ def _backward_error_record(record: Record, robot, qdd, s) -> Record:
     keep = np.flatnonzero(defined)
     subset = type(s)(tuple(s.labels[k] for k in keep), s.q[keep], s.qd[keep], s.qdd[keep], s.u[keep])
     if not np.all(np.isfinite(qdd[keep])):
-        return _not_finite(record, "engine", qdd[keep], subset, robot.velocity_names)
+        return _not_finite(record, "engine", qdd[keep], subset, robot.dof_names)
     residual = nedyn.ne(robot, subset.q, subset.qd, qdd[keep])
     if not np.all(np.isfinite(residual)):
-        return _not_finite(record, "nedyn", residual, subset, robot.velocity_names)
+        return _not_finite(record, "nedyn", residual, subset, robot.dof_names)
     found = backward_errors(robot, qdd[keep], subset)
     evidence = None if defined.all() else {"states left out, M(q) singular": int((~defined).sum())}
     return dataclasses.replace(record, evidence=evidence, **found)
@@ -163,7 +163,7 @@ def compare(instance, quantity: str, s, model: str) -> Record:
     """The record of one quantity of one engine instance over the sampled states s."""
     record = Record(model, instance.engine.name, instance.mode, quantity, budget=instance.engine.budget,
                     compared_with=instance.engine.compared_with)
-    names = instance.robot.velocity_names
+    names = instance.robot.dof_names
     with np.errstate(all="ignore"):         # a non-finite answer is reported below, not warned about
         try:
             s = instance.states_for(quantity, s)
@@ -201,9 +201,9 @@ def _self_checks(robot, s, model: str) -> list:
         record = Record(model, IDENTITY_ENGINE, IDENTITY_MODE, quantity, budget=IDENTITY_BUDGET,
                         compared_with="robot")
         if not (np.all(np.isfinite(ours)) and np.all(np.isfinite(zero_or_ref))):
-            out.append(_not_finite(record, "nedyn", ours + zero_or_ref, s, robot.velocity_names))
+            out.append(_not_finite(record, "nedyn", ours + zero_or_ref, s, robot.dof_names))
             continue
-        found = errors(ours, zero_or_ref, s, robot.velocity_names)
+        found = errors(ours, zero_or_ref, s, robot.dof_names)
         if quantity == "Mdot_minus_2S_skew":   # relative to the size of Mdot
             scale = np.maximum(1.0, np.abs(Mdot).reshape(len(s.labels), -1).max(axis=1))
             found["max_rel_err"] = float((np.abs(ours).reshape(len(s.labels), -1).max(axis=1) / scale).max())

@@ -15,6 +15,7 @@ import shlex
 import numpy as np
 
 import nedyn
+from nedyn.kinematics import root_pose
 from nedyn.quantities import QUANTITIES
 
 from .. import registry
@@ -122,16 +123,17 @@ def _figures(result, folder: str, stem: str) -> list:
         plt.close(fig)
         out.append((name, caption))
 
+    names = robot.dof_names            # a floating base's six coordinates first
     if answered:
-        names_height = 0.15 + 0.06 * max(len(name) for name in robot.joint_names)   # rotated, 6 points
-        fig, ax = plt.subplots(figsize=(max(6, 0.28 * robot.n + 3), 2.6 + names_height))
+        names_height = 0.15 + 0.06 * max(len(name) for name in names)   # rotated, 6 points
+        fig, ax = plt.subplots(figsize=(max(6, 0.28 * robot.nv + 3), 2.6 + names_height))
         by_engine = {}
         for r in answered:
-            e = by_engine.setdefault(f"{r.engine} {r.mode}", np.zeros(robot.n))
+            e = by_engine.setdefault(f"{r.engine} {r.mode}", np.zeros(robot.nv))
             by_engine[f"{r.engine} {r.mode}"] = np.maximum(e, r.error_by_joint)
         for label, errors in sorted(by_engine.items()):
-            ax.semilogy(range(robot.n), np.maximum(errors, 1e-18), "o-", ms=3, label=label)
-        ax.set_xticks(range(robot.n), robot.joint_names, rotation=90, fontsize=6)
+            ax.semilogy(range(robot.nv), np.maximum(errors, 1e-18), "o-", ms=3, label=label)
+        ax.set_xticks(range(robot.nv), names, rotation=90, fontsize=6)
         ax.set_ylabel("worst scaled error")
         ax.legend(fontsize=6, ncol=2)
         save(fig, "by-joint", "Error by joint (worst over the quantities and states)", bottom=names_height)
@@ -148,31 +150,40 @@ def _figures(result, folder: str, stem: str) -> list:
         worst = max(answered, key=lambda r: r.max_rel_err / r.budget)
         k = states.labels.index(worst.worst_state)
         T = nedyn.body_poses(robot, states.q[k])
+        T_root = root_pose(robot, states.q[k])
         fig = plt.figure(figsize=(4.5, 4.5))
         ax = fig.add_subplot(projection="3d")
-        points = np.vstack([robot.base[:3, 3], T[:, :3, 3]])
+        points = np.vstack([T_root[:3, 3], T[:, :3, 3]])
         for i, p in enumerate(robot.parent):
             a, b = points[p + 1], points[i + 1]
             ax.plot(*zip(a, b), "k-", lw=1.5)
         ax.scatter(*points.T, s=8, c="tab:red")
+        if robot.floating:                  # the free root's pose: its frame's axes, x red, y green, z blue
+            size = 0.25 * max(float(np.ptp(points, axis=0).max()), 0.1)
+            for axis, colour in zip(T_root[:3, :3].T, ("tab:red", "tab:green", "tab:blue")):
+                ax.plot(*zip(T_root[:3, 3], T_root[:3, 3] + size * axis), "-", color=colour, lw=2)
         ax.set_title(f"{worst.worst_state}\n(worst: {worst.engine} {worst.mode} {worst.quantity})", fontsize=8)
-        save(fig, "worst-state", "The worst state, as a stick figure of the joint origins")
+        save(fig, "worst-state", "The worst state, as a stick figure of the joint origins"
+             + (" and the floating base's axes" if robot.floating else ""))
 
     q0 = np.zeros(robot.n)
     # the first named pose away from zero (a motion to qz = 0 would show nothing), else a sampled state
     target = next((name for name, q in robot.poses.items() if np.any(q != q0)), None)
-    q1 = np.array(robot.poses[target]) if target else states.q[len(robot.poses) * 2]
+    q1 = np.array(robot.poses[target]) if target else states.q[len(robot.poses) * 2][robot.nq - robot.n:]
     t = np.linspace(0, 1.0, 101)
     q, qd, qdd = nedyn.trajectory.quintic(q0, q1, 1.0, t)
+    if robot.floating:                      # the joints' motion with the base held at the origin (its wrench shown)
+        q = np.hstack([np.tile([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], (len(t), 1)), q])
+        qd, qdd = (np.hstack([np.zeros((len(t), 6)), x]) for x in (qd, qdd))
     parts = nedyn.contributions(robot, q, qd, qdd)
-    shown = np.argsort(-np.abs(parts.total).max(axis=0))[: min(4, robot.n)]
+    shown = np.argsort(-np.abs(parts.total).max(axis=0))[: min(4, robot.nv)]
     fig, axes = plt.subplots(1, len(shown), figsize=(3.6 * len(shown), 3.0), squeeze=False)
     for ax, j in zip(axes[0], sorted(shown)):
         for label, values, style in (("total", parts.total, "k-"), ("inertial", parts.inertial, "--"),
                                      ("Coriolis/centrifugal", parts.coriolis, "-."),
                                      ("gravitational", parts.gravity, ":")):
             ax.plot(t, values[:, j], style, label=label)
-        ax.set_title(robot.joint_names[j], fontsize=8)
+        ax.set_title(names[j], fontsize=8)
         ax.set_xlabel("time (s)")
         ax.tick_params(labelsize=7)
     axes[0][0].legend(fontsize=6)

@@ -242,8 +242,8 @@ def _preload(engines: tuple, cases: list) -> None:
             except ImportError:          # the engine's own load says so, as Unsupported
                 pass
     for case in cases[:1]:               # and nedyn's compiled driver, once
-        zero = np.zeros((1, case.robot.n))
-        nedyn.ne(case.robot, zero, zero, zero)
+        states = case.states
+        nedyn.ne(case.robot, states.q[:1], states.qd[:1], states.qdd[:1])
 
 
 def run(cases: list, engines: tuple | None = None, modes: tuple = ("native", "canonical"), jobs: int = 1,

@@ -19,7 +19,8 @@ BEYOND = 0.5
 
 
 class States(NamedTuple):
-    """A batch of states: labels (k,), q, qd, qdd, u each (k, n)."""
+    """A batch of states: labels (k,), q (k, nq), qd, qdd, u each (k, nv) (n and n for a
+    fixed base)."""
 
     labels: tuple
     q: np.ndarray
@@ -33,21 +34,30 @@ def seed_for(model: str, seed: int) -> int:
     return (seed * 1_000_003 + zlib.crc32(model.encode())) % 2**32
 
 
-def sample(robot, samples: int, seed: int) -> States:
-    """About `samples` states of each random kind, plus the named and special poses."""
-    rng = np.random.default_rng(seed_for(robot.name, seed))
+def sample(robot, samples: int, seed: int, label: str | None = None) -> States:
+    """About `samples` states of each random kind, plus the named and special poses.
+
+    label: the name the model's states are seeded by (default the robot's name; a floating
+    case passes its own, "solo@floating"). A floating base gets, in every state but the
+    named and special poses (where it sits at the world origin, unrotated), a position in
+    [-1, 1]^3 m, an orientation uniform over rotations (a normalised 4-D Gaussian), a
+    twist and an acceleration like the joints' and a wrench like their forces."""
+    rng = np.random.default_rng(seed_for(label or robot.name, seed))
     n = robot.n
     lo, hi = robot.limits[:, 0].copy(), robot.limits[:, 1].copy()
     lo[~np.isfinite(lo)], hi[~np.isfinite(hi)] = -UNLIMITED, UNLIMITED
     rows, labels = [], []
 
-    def add(label, q, qd=None):
-        rows.append((q, rng.uniform(-2, 2, n) if qd is None else qd, rng.uniform(-5, 5, n), rng.uniform(-10, 10, n)))
+    def add(label, q, qd=None, base_at_rest=False):
+        row = (q, rng.uniform(-2, 2, n) if qd is None else qd, rng.uniform(-5, 5, n), rng.uniform(-10, 10, n))
+        if robot.floating:
+            row = _with_base(rng, row, base_at_rest, moving=qd is None or np.any(qd))
+        rows.append(row)
         labels.append(label)
 
     for name, q in robot.poses.items():
-        add(f"pose {name} at rest", np.array(q), np.zeros(n))
-        add(f"pose {name} moving", np.array(q))
+        add(f"pose {name} at rest", np.array(q), np.zeros(n), base_at_rest=True)
+        add(f"pose {name} moving", np.array(q), base_at_rest=True)
     for k in range(samples):
         add(f"inside limits #{k}", rng.uniform(lo, hi))
     for k in range(samples):
@@ -55,7 +65,20 @@ def sample(robot, samples: int, seed: int) -> States:
         add(f"outside limits #{k}", np.where(side > 0, hi, lo) + side * rng.uniform(0.01, BEYOND, n))
     for k in range(max(1, samples // 2)):
         add(f"zero velocity #{k}", rng.uniform(lo, hi), np.zeros(n))
-    add("near-singular: all joints zero", np.zeros(n))
-    add("near-singular: quarter turns", rng.integers(-2, 3, n) * (np.pi / 2))
+    add("near-singular: all joints zero", np.zeros(n), base_at_rest=True)
+    add("near-singular: quarter turns", rng.integers(-2, 3, n) * (np.pi / 2), base_at_rest=True)
     q, qd, qdd, u = (np.array(x) for x in zip(*rows))
     return States(tuple(labels), q, qd, qdd, u)
+
+
+def _with_base(rng, row, at_rest: bool, moving: bool) -> tuple:
+    """A joint state (q, qd, qdd, u) with a floating base's coordinates put first."""
+    q, qd, qdd, u = row
+    if at_rest:
+        pose = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+    else:
+        quaternion = rng.normal(size=4)
+        pose = np.concatenate([rng.uniform(-1, 1, 3), quaternion / np.linalg.norm(quaternion)])
+    twist = rng.uniform(-2, 2, 6) if moving else np.zeros(6)
+    return (np.concatenate([pose, q]), np.concatenate([twist, qd]), np.concatenate([rng.uniform(-5, 5, 6), qdd]),
+            np.concatenate([rng.uniform(-10, 10, 6), u]))

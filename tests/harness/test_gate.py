@@ -51,7 +51,8 @@ def test_gate(model, engine, mode, quantity):
 
 def test_gate_covers_every_model_nedyn_loads():
     """Every catalogue model is in the gate but those nedyn refuses to load, and those are
-    exactly the files `nedyn models` lists as refused (no movable joint, no robot name)."""
+    exactly the files `nedyn models` lists as refused (no movable joint, no robot name);
+    the mobile ones (legged, humanoid, flying) with their base floating too."""
     import nedyn
 
     refused = []
@@ -60,5 +61,6 @@ def test_gate_covers_every_model_nedyn_loads():
             nedyn.load(name)
         except nedyn.ModelError:
             refused.append(name)
-    assert sorted(CASES) == sorted(set(catalogue()) - set(refused))
+    mobile = {f"{name}@floating" for name, entry in catalogue().items() if entry.mobile and name not in refused}
+    assert mobile and sorted(CASES) == sorted(set(catalogue()) - set(refused) | mobile)
     assert refused and all(name not in CASES for name in refused)
