@@ -37,7 +37,7 @@ MOBILE = {
     "anymal_c_simple_description": "quadruped", "b1_description": "quadruped", "go1_description": "quadruped",
     "go2_description": "quadruped", "hyq_description": "quadruped", "laikago_description": "quadruped",
     "quadruped_description": "quadruped", "solo_description": "quadruped", "centauro_description": "quadruped",
-    "bolt_description": "biped", "alexander_description": "biped",
+    "bolt_description": "biped", "alexander_description": "biped", "cassie_description": "biped",
     "g1_description": "humanoid", "human_description": "humanoid", "icub_description": "humanoid",
     "romeo_description": "humanoid", "simple_humanoid_description": "humanoid", "talos_data": "humanoid",
     "borinot_description": "flying", "hextilt_description": "flying", "hector_description": "flying",

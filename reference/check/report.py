@@ -86,8 +86,10 @@ def _all_figures(results, folder: str, stems: dict, jobs: int) -> dict:
     _DRAWING = (results, folder, stems)
     try:
         if jobs > 1 and len(drawable) > 1:
-            with multiprocessing.get_context("fork").Pool(min(jobs, len(drawable))) as pool:
+            with multiprocessing.get_context("fork").Pool(min(jobs, len(drawable)), initializer=_drawer) as pool:
                 drawn = pool.map(_draw, drawable, chunksize=1)
+                pool.close()            # done: let the workers exit, rather than the context's terminate()
+                pool.join()
         else:
             drawn = [_draw(k) for k in drawable]
     finally:
@@ -95,6 +97,16 @@ def _all_figures(results, folder: str, stems: dict, jobs: int) -> dict:
     out = {r.model: [] for r in results}
     out.update({results[k].model: figures for k, figures in zip(drawable, drawn)})
     return out
+
+
+def _drawer() -> None:
+    """A drawing process's signals: SIGTERM ends it quietly (it inherits the check's handler,
+    which turns SIGTERM into an interrupt for the main process), and Ctrl-C is the main
+    process's to handle."""
+    import signal
+
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _draw(k: int) -> list:
@@ -166,17 +178,16 @@ def _figures(result, folder: str, stem: str) -> list:
         save(fig, "worst-state", "The worst state, as a stick figure of the joint origins"
              + (" and the floating base's axes" if robot.floating else ""))
 
+    if robot.floating:      # the joints' torques are the fixed-base case's figure; the base would add its wrench only
+        return out
     q0 = np.zeros(robot.n)
     # the first named pose away from zero (a motion to qz = 0 would show nothing), else a sampled state
     target = next((name for name, q in robot.poses.items() if np.any(q != q0)), None)
-    q1 = np.array(robot.poses[target]) if target else states.q[len(robot.poses) * 2][robot.nq - robot.n:]
+    q1 = np.array(robot.poses[target]) if target else states.q[len(robot.poses) * 2]
     t = np.linspace(0, 1.0, 101)
     q, qd, qdd = nedyn.trajectory.quintic(q0, q1, 1.0, t)
-    if robot.floating:                      # the joints' motion with the base held at the origin (its wrench shown)
-        q = np.hstack([np.tile([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], (len(t), 1)), q])
-        qd, qdd = (np.hstack([np.zeros((len(t), 6)), x]) for x in (qd, qdd))
     parts = nedyn.contributions(robot, q, qd, qdd)
-    shown = np.argsort(-np.abs(parts.total).max(axis=0))[: min(4, robot.nv)]
+    shown = np.argsort(-np.abs(parts.total).max(axis=0))[: min(4, robot.n)]
     fig, axes = plt.subplots(1, len(shown), figsize=(3.6 * len(shown), 3.0), squeeze=False)
     for ax, j in zip(axes[0], sorted(shown)):
         for label, values, style in (("total", parts.total, "k-"), ("inertial", parts.inertial, "--"),

@@ -70,3 +70,31 @@ def test_example_robot_data_urdf_agrees_with_pinocchio(name):
 def test_pinocchio_refuses_ur3_too():
     with pytest.raises(Exception):
         pin.buildModelFromUrdf(str(URDFS["ur3"].path))
+
+
+def test_the_mobile_robots_are_those_the_srdfs_say_float():
+    """Every SRDF of example-robot-data that declares a floating virtual joint, or gives a
+    free flyer's "root_joint" in a pose, belongs to a package marked mobile; and every
+    mobile model that loads fixed loads floating too (with 7 + n coordinates)."""
+    from lxml import etree
+
+    from nedyn.catalogue import MOBILE, erd_robots_dir
+
+    floating_packages = set()
+    for srdf in erd_robots_dir().glob("*/srdf/*.srdf"):
+        root = etree.parse(str(srdf)).getroot()
+        floats = any(j.get("type") == "floating" for j in root.iter("virtual_joint"))
+        root_pose = any(j.get("name") == "root_joint" and len(j.get("value", "").split()) == 7
+                        for state in root.iter("group_state") for j in state.iter("joint"))
+        if floats or root_pose:
+            floating_packages.add(srdf.parent.parent.name)
+    assert floating_packages and floating_packages <= set(MOBILE), floating_packages - set(MOBILE)
+    for name, entry in catalogue().items():
+        if not entry.mobile:
+            continue
+        try:
+            fixed = nedyn.load(name)
+        except nedyn.ModelError:
+            continue                   # no movable joint (quadrotor_base, iris_simple): refused either way
+        free = nedyn.load(name, base="floating")
+        assert (free.nq, free.nv, free.n) == (fixed.n + 7, fixed.n + 6, fixed.n), name
