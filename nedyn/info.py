@@ -123,7 +123,9 @@ def format_models() -> str:
             refused.append(f"  {name}: {str(e).replace(str(entry.path), entry.relative)}")
             continue
         rows.append([name, str(robot.n), robot.joint_summary, "chain" if robot.is_chain else "tree",
-                     f"{entry.origin}: {entry.relative}"])
-    lines = _table(["name", "joints", "types", "shape", "source"], rows)
-    lines.append(f"\n{len(rows)} models load" + (f"; {len(refused)} files are refused:" if refused else "."))
+                     entry.mobile or "-", f"{entry.origin}: {entry.relative}"])
+    lines = _table(["name", "joints", "types", "shape", "mobile", "source"], rows)
+    mobile = sum(row[4] != "-" for row in rows)
+    lines.append(f"\n{len(rows)} models load, {mobile} of them mobile (nedyn check checks those floating too)"
+                 + (f"; {len(refused)} files are refused:" if refused else "."))
     return "\n".join(lines + refused)

@@ -114,6 +114,32 @@ def check_base_block(robot, q):
     assert scaled(nedyn.inertia(robot, q)[:6, :6], expected) < 1e-13
 
 
+def check_locked_joints_move_as_one_body(robot, q, v, a):
+    """With the joints locked (no joint velocity or acceleration) the robot is one rigid
+    body: the root's wrench is that body's Newton-Euler equation in the root frame,
+    I (a - (R^T g, 0)) + v x* (I v), I = M[:6, :6] (its spatial inertia about the root
+    origin), v x* = [[w x, 0], [v x, w x]] for (linear, angular) coordinates. M symmetric,
+    positive semi-definite (definite with every body massive)."""
+    v, a = v.copy(), a.copy()
+    v[:, 6:] = a[:, 6:] = 0.0
+    M = nedyn.inertia(robot, q)
+    assert np.array_equal(M, M.transpose(0, 2, 1))
+    assert np.linalg.eigvalsh(M)[:, 0].min() >= -1e-12 * np.abs(M).max()
+    I = M[:, :6, :6]
+    R = floating.rotation(q[:, 3:7])
+    gravity = np.concatenate([np.einsum("bji,j->bi", R, robot.gravity), np.zeros((len(q), 3))], axis=1)
+    h = np.einsum("bij,bj->bi", I, v[:, :6])
+    w, lin = v[:, 3:6], v[:, :3]
+    cross_force = np.concatenate([np.cross(w, h[:, :3]), np.cross(lin, h[:, :3]) + np.cross(w, h[:, 3:])], axis=1)
+    expected = np.einsum("bij,bj->bi", I, a[:, :6] - gravity) + cross_force
+    u = nedyn.ne(robot.rigid_body(), q, v, a)
+    assert scaled(u[:, :6], expected) < 1e-12
+
+
+def test_a_robot_with_locked_joints_moves_as_one_rigid_body(floating_robot):
+    check_locked_joints_move_as_one_body(floating_robot, *random_states(floating_robot, 3, seed=18))
+
+
 def check_gravity_gradient(robot, q):
     """g = the gradient of the potential energy along the coordinates of v (through integrate)."""
     h = 1e-6
@@ -196,6 +222,7 @@ def test_random_floating_trees(tmp_path_factory, tree, seed):
     assert np.array_equal(newton_euler.ne_alpha(robot, q.astype(complex), v, a).real,
                           newton_euler.ne_alpha(robot, q, v, a))
     check_base_block(robot, q[0])
+    check_locked_joints_move_as_one_body(robot, q, v, a)
     check_factorisation(robot, q, v)
     check_gravity_gradient(robot, q[0])
     check_linear_momentum(robot, q, v)

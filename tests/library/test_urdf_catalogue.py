@@ -98,3 +98,11 @@ def test_the_mobile_robots_are_those_the_srdfs_say_float():
             continue                   # no movable joint (quadrotor_base, iris_simple): refused either way
         free = nedyn.load(name, base="floating")
         assert (free.nq, free.nv, free.n) == (fixed.n + 7, fixed.n + 6, fixed.n), name
+
+
+def test_nedyn_models_says_which_robots_are_mobile():
+    from nedyn.info import format_models
+
+    rows = {line.split()[0]: line.split() for line in format_models().splitlines()[1:] if line and line[0] != " "}
+    assert rows["solo"][4] == "quadruped" and rows["talos_reduced"][4] == "humanoid" and rows["ur5"][4] == "-"
+    assert rows["borinot_flying_arm_2"][4] == "flying" and rows["talos_left_arm"][4] == "-"
