@@ -78,7 +78,7 @@ def root_motion(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, gravi
 
 # -- SE(3) --------------------------------------------------------------------------
 
-def _quaternion_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def quaternion_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a b for quaternions (..., 4), (x, y, z, w)."""
     av, aw, bv, bw = a[..., :3], a[..., 3:], b[..., :3], b[..., 3:]
     return np.concatenate([aw * bv + bw * av + np.cross(av, bv), aw * bw - np.sum(av * bv, -1, keepdims=True)], -1)
@@ -187,7 +187,7 @@ def integrate(robot: Robot, q, v, dt=1.0) -> np.ndarray:
     R = rotation(quaternion)
     out = np.empty_like(flat_q)
     out[:, 0:3] = flat_q[:, 0:3] + np.einsum("bij,bj->bi", R, dp)
-    new = _quaternion_product(quaternion, dq)
+    new = quaternion_product(quaternion, dq)
     out[:, 3:7] = new / np.linalg.norm(new, axis=1, keepdims=True)     # our own product: unit to rounding
     out[:, 7:] = flat_q[:, 7:] + flat_v[:, 6:]
     return out.reshape(lead + (robot.nq,))
@@ -204,7 +204,7 @@ def difference(robot: Robot, q0, q1) -> np.ndarray:
     check_quaternions(robot, a, "q0")
     check_quaternions(robot, b, "q1")
     conjugate = a[:, 3:7] * np.array([-1.0, -1.0, -1.0, 1.0])
-    relative = _quaternion_product(conjugate, b[:, 3:7])
+    relative = quaternion_product(conjugate, b[:, 3:7])
     translation = np.einsum("bji,bj->bi", rotation(a[:, 3:7]), b[:, 0:3] - a[:, 0:3])     # R0^T (p1 - p0)
     out = np.empty(a.shape[:1] + (robot.nv,))
     out[:, :6] = log6(relative, translation)

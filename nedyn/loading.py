@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 from pathlib import Path
 
@@ -14,9 +15,16 @@ from .robot import BASE_TYPES, FIXED, Robot
 
 def _read_urdf(path: Path, source: str = "", base: str = FIXED) -> Robot:
     # imported here: yourdfpy takes half a second to import, DH users need not pay it
+    from .srdf import find_srdf, read_poses
     from .urdf import read_urdf
     from .urdf_tree import robot_from_urdf
-    return robot_from_urdf(read_urdf(path), source=source, base=base)
+    robot = robot_from_urdf(read_urdf(path), source=source, base=base)
+    srdf = find_srdf(path)
+    if srdf is None:
+        return robot
+    poses, root_poses, lint = read_poses(robot, srdf)
+    return dataclasses.replace(robot, poses={**robot.poses, **poses}, root_poses=root_poses,
+                               srdf_poses=tuple(poses), lint=robot.lint + tuple(lint))
 
 
 def _read_dh(path: Path, source: str = "", base: str = FIXED) -> Robot:

@@ -141,6 +141,8 @@ class Robot:
     root_mass: float = 0.0                                                   # kg
     root_com: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))       # m, root frame
     root_inertia_com: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((3, 3)))  # kg m^2
+    root_poses: Mapping[str, np.ndarray] = dataclasses.field(default_factory=dict)   # pose -> a free root's (7,)
+    srdf_poses: tuple = ()   # the names of the poses read from the robot's SRDF (nedyn.srdf)
 
     def __post_init__(self):
         n = len(self.joint_names)
@@ -178,6 +180,8 @@ class Robot:
         set_("ee_frame", ee)
         set_("mimic", MappingProxyType({str(k): (str(a), float(m), float(o)) for k, (a, m, o) in self.mimic.items()}))
         set_("poses", MappingProxyType({str(k): _frozen(v, (n,)) for k, v in self.poses.items()}))
+        set_("root_poses", MappingProxyType({str(k): _frozen(v, (7,)) for k, v in self.root_poses.items()}))
+        set_("srdf_poses", tuple(str(k) for k in self.srdf_poses))
         if self.base_type not in BASE_TYPES:
             raise ValueError(f"robot {self.name!r}: base_type must be one of {BASE_TYPES}, got {self.base_type!r}")
         set_("root_mass", float(self.root_mass))

@@ -183,7 +183,8 @@ def _figures(result, folder: str, stem: str) -> list:
     q0 = np.zeros(robot.n)
     # the first named pose away from zero (a motion to qz = 0 would show nothing), else a sampled state
     target = next((name for name, q in robot.poses.items() if np.any(q != q0)), None)
-    q1 = np.array(robot.poses[target]) if target else states.q[len(robot.poses) * 2]
+    first_random = next(k for k, label in enumerate(states.labels) if label.startswith("inside limits"))
+    q1 = np.array(robot.poses[target]) if target else states.q[first_random]
     t = np.linspace(0, 1.0, 101)
     q, qd, qdd = nedyn.trajectory.quintic(q0, q1, 1.0, t)
     parts = nedyn.contributions(robot, q, qd, qdd)
