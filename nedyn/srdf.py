@@ -8,9 +8,11 @@ is the longest start of it (``talos.srdf`` for ``talos_reduced.urdf``, ``solo.sr
 ``solo12.urdf``).
 
 A pose sets the joints it names and leaves the others at zero (Pinocchio starts from the
-neutral configuration); names the robot does not have are ignored. A pose that names
-fewer than half of the robot's joints is another robot's (``romeo.srdf`` for
-``romeo_laas_small.urdf`` names 1 of its 33 joints): not read, with a lint line. A
+neutral configuration); names the robot does not have are ignored (``talos.srdf``'s
+half_sitting for the left arm of TALOS alone). A pose that names joints the robot does
+not have and fewer than half of those it has is another robot's (``romeo.srdf`` beside
+``romeo_laas_small.urdf`` names 1 of its 33 joints and 60 others): not read, with a lint
+line. A pose of a group (PR2's tuck_right_arm, 7 of its 30 joints) is read. A
 ``root_joint`` of seven values is the free flyer's pose (x, y, z, qx, qy, qz, qw), kept in
 ``Robot.root_poses`` for a floating base. A continuous joint's value is its angle, or
 (cos, sin) as Pinocchio writes it.
@@ -57,7 +59,7 @@ def read_poses(robot: Robot, srdf: Path) -> tuple:
         if not name or name in poses:
             continue
         q = np.zeros(robot.n)
-        named, base = 0, None
+        named, unknown, base = 0, 0, None
         for joint in state.iter("joint"):
             values = (joint.get("value") or "").split()
             try:
@@ -68,16 +70,19 @@ def read_poses(robot: Robot, srdf: Path) -> tuple:
                 base = np.array(numbers)
                 continue
             i = index.get(joint.get("name"))
-            if i is None or not numbers:
+            if i is None:
+                unknown += 1
+                continue
+            if not numbers:
                 continue
             if len(numbers) == 2 and robot.joint_types[i] == CONTINUOUS:      # (cos, sin)
                 q[i] = np.arctan2(numbers[1], numbers[0])
             else:
                 q[i] = numbers[0]
             named += 1
-        if 2 * named < robot.n:
-            lint.append(f"SRDF {srdf.name}: pose {name!r} names {named} of the robot's {robot.n} joints: another "
-                        "robot's pose, not read")
+        if unknown and 2 * named < robot.n:
+            lint.append(f"SRDF {srdf.name}: pose {name!r} names {named} of the robot's {robot.n} joints and {unknown} "
+                        "it does not have: another robot's pose, not read")
             continue
         poses[name] = q
         if base is not None and np.isfinite(base).all() and abs(np.linalg.norm(base[3:]) - 1) < 1e-6:

@@ -52,8 +52,11 @@ def test_the_srdf_of_a_urdf_is_its_name_or_the_longest_start_of_it():
 def test_another_robots_pose_is_not_read_and_says_so():
     robot = nedyn.load("romeo_laas_small")
     assert not robot.srdf_poses
-    assert any("pose 'half_sitting' names 1 of the robot's 33 joints: another robot's pose, not read" in line
-               for line in robot.lint)
+    assert any("pose 'half_sitting' names 1 of the robot's 33 joints and 60 it does not have: another robot's "
+               "pose, not read" in line for line in robot.lint)
+    pr2 = nedyn.load("pr2")                   # a group's pose: 7 of its 30 joints, none it lacks
+    assert set(pr2.srdf_poses) == {"tuck_right_arm", "tuck_left_arm"}
+    assert not any("SRDF" in line for line in pr2.lint)
 
 
 def test_a_continuous_joints_cos_sin_and_a_missing_joint(tmp_path):
