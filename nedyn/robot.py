@@ -78,6 +78,8 @@ _ARRAY_SHAPES = {
 
 def _frozen(a, shape=None) -> np.ndarray:
     arr = np.array(a, dtype=float)
+    if shape is not None and arr.size == 0 and 0 in shape:     # no joints (a single free body): empty lists
+        arr = arr.reshape(shape)
     if shape is not None and arr.shape != shape:
         raise ValueError(f"expected shape {shape}, got {arr.shape}")
     arr.setflags(write=False)
@@ -146,7 +148,7 @@ class Robot:
 
     def __post_init__(self):
         n = len(self.joint_names)
-        if n == 0:
+        if n == 0 and self.base_type != FLOATING:      # a floating one is a single free body (a quadrotor)
             raise ValueError(f"robot {self.name!r} has no joints")
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen)
         set_("joint_names", tuple(str(s) for s in self.joint_names))
@@ -164,7 +166,7 @@ class Robot:
         for key, shape in _ARRAY_SHAPES.items():
             set_(key, _frozen(getattr(self, key), (n,) + shape))
         axis_norm = np.linalg.norm(self.axis, axis=1)
-        if np.abs(axis_norm - 1).max() > 1e-12:
+        if np.abs(axis_norm - 1).max(initial=0.0) > 1e-12:
             raise ValueError(f"robot {self.name!r}: joint axes must be unit vectors, norms {axis_norm}")
         set_("gravity", _frozen(self.gravity, (3,)))
         set_("base", check_rigid_transform(self.base, "base"))
@@ -294,4 +296,5 @@ class Robot:
 
     def __repr__(self) -> str:
         floating = ", floating base" if self.floating else ""
-        return f"Robot({self.name!r}, {self.joint_summary}, {'chain' if self.is_chain else 'tree'}{floating})"
+        shape = ("chain" if self.is_chain else "tree") if self.n else "no joints"
+        return f"Robot({self.name!r}, {self.joint_summary + ', ' if self.n else ''}{shape}{floating})"

@@ -170,8 +170,9 @@ def robot_from_urdf(desc: URDFDescription, source: str = "", base: str = FIXED) 
                 raise ModelError(f"{where}: unknown joint type {j.type!r} "
                                  "(revolute, continuous, prismatic, fixed)")
             stack.append((j.child, j, body, T_body_link @ _origin(j.origin)))
-    if not bodies:
-        raise ModelError(f"{desc.path}: robot {desc.name!r} has no movable joint")
+    if not bodies and base != FLOATING:
+        raise ModelError(f"{desc.path}: robot {desc.name!r} has no movable joint (with a floating base it "
+                         "loads as a single free body)")
     if no_inertial:
         lint.append("moving links without <inertial>, loaded with zero mass (PyBullet gives each 1 kg, "
                     f"MuJoCo a mass from its collision geometry): {', '.join(no_inertial)}")
@@ -214,7 +215,7 @@ def _make_robot(desc, bodies, frames, lint, source, base, root) -> Robot:
         description=desc,
         lint=tuple(lint),
         frames=frames,
-        ee_frame=bodies[-1]["joint"].child,
+        ee_frame=bodies[-1]["joint"].child if bodies else next(iter(frames)),   # no joint: the root link
         mimic=mimic,
         base_type=base,
         root_mass=root[0],

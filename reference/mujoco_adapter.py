@@ -261,8 +261,8 @@ class MujocoInstance(Instance):
         if model.nv != robot.nv:
             raise Unsupported(f"MuJoCo's model of {robot.name!r} has {model.nv} degrees of freedom, "
                               f"nedyn {robot.nv}")
-        self._qpos = np.array([model.jnt_qposadr[j.id] for j in joints])
-        self._dof = np.array([model.jnt_dofadr[j.id] for j in joints])
+        self._qpos = np.array([model.jnt_qposadr[j.id] for j in joints], dtype=int)
+        self._dof = np.array([model.jnt_dofadr[j.id] for j in joints], dtype=int)
         self._offset = np.asarray(robot.joint_offset) if mode == "canonical" else np.zeros(robot.n)
         self._free = None               # a floating root: (qpos address, dof address) of its free joint
         if robot.floating:

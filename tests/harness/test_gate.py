@@ -61,6 +61,13 @@ def test_gate_covers_every_model_nedyn_loads():
             nedyn.load(name)
         except nedyn.ModelError:
             refused.append(name)
-    mobile = {f"{name}@floating" for name, entry in catalogue().items() if entry.mobile and name not in refused}
-    assert mobile and sorted(CASES) == sorted(set(catalogue()) - set(refused) | mobile)
+    mobile = set()
+    for name, entry in catalogue().items():
+        try:
+            if entry.mobile and nedyn.load(name, base="floating"):
+                mobile.add(f"{name}@floating")      # quadrotor_base and iris_simple: a single free body
+        except nedyn.ModelError:
+            continue
+    assert {"quadrotor_base@floating", "iris_simple@floating"} <= mobile
+    assert sorted(CASES) == sorted(set(catalogue()) - set(refused) | mobile)
     assert refused and all(name not in CASES for name in refused)

@@ -301,6 +301,24 @@ def test_kawasakis_polarisation_is_refused_with_the_reason():
         nedyn.coriolis_matrix(robot, q, v, method="christoffel_ne")
 
 
+@pytest.mark.parametrize("name", ["quadrotor_base", "iris_simple"])
+def test_a_robot_without_joints_is_a_single_free_body(name):
+    """Refused with its base fixed (nothing moves), loaded floating: its M is the body's
+    spatial inertia, and its NE is the Newton-Euler equation of one rigid body."""
+    import reference
+
+    with pytest.raises(nedyn.ModelError, match="no movable joint .with a floating base it loads as a single free"):
+        nedyn.load(name)
+    robot = nedyn.load(name, base="floating")
+    assert (robot.n, robot.nq, robot.nv) == (0, 7, 6) and "no joints, floating base" in repr(robot)
+    q, v, a = random_states(robot, 3, seed=19)
+    check_locked_joints_move_as_one_body(robot, q, v, a)
+    with reference.engine("pinocchio").load(robot, "native") as pin:
+        assert scaled(nedyn.ne(robot, q, v, a), pin.inverse_dynamics(q, v, a)) < BUDGET
+    motion = nedyn.simulate(robot, q[0], v[0], np.zeros(6), np.linspace(0.0, 0.2, 21))
+    assert np.abs(np.linalg.norm(motion.q[:, 3:7], axis=1) - 1).max() < 1e-15
+
+
 @pytest.mark.parametrize("name", ["solo", "talos_reduced"])
 def test_simulate_conserves_energy_to_fourth_order_and_keeps_the_quaternion_unit(name):
     """Free motion under gravity: the energy error of RKMK4 falls 16-fold when the step
