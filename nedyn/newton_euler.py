@@ -68,7 +68,7 @@ def ne_alpha(robot: Robot, q, qd, qdd, *, qdr=None, gravity: bool = True, wrench
     q, qd, qdd: joint positions, velocities, accelerations, shape (B, n), rad or m (and
         per second, per second squared); real (computed in float64, whatever the input's
         precision) or complex (computed in complex128). One state may also be given as
-        three float64 arrays of shape (n,) (then u has shape (n,)).
+        three arrays of shape (n,) (then u has shape (n,); with a floating base (nq,), (nv,)).
     qdr: shape (B, n) or None: the reference velocity of De Luca and Ferrajoli's modified NE,
         NEhat(q, qd, qdr, qdd) = M qdd + S(q, qd) qdr (+ g). None: the plain NE (qdr = qd).
     gravity: NE_g (the robot's gravity) or NE_0.
@@ -98,6 +98,10 @@ def ne_alpha(robot: Robot, q, qd, qdd, *, qdr=None, gravity: bool = True, wrench
     q, qd, qdd = _double(q), _double(qd), _double(qdd)
     qdr = None if qdr is None else _double(qdr)
     wrench = None if wrench is None else _double(wrench)
+    if robot.floating and q.ndim == 1:      # one state, (nq,) and (nv,): as a batch of one
+        q, qd, qdd, qdr, wrench = (None if x is None else x.reshape(1, -1) for x in (q, qd, qdd, qdr, wrench))
+        return ne_alpha(robot, q, qd, qdd, qdr=qdr, gravity=gravity, wrench=wrench, wrench_frame=wrench_frame,
+                        motor_inertia=motor_inertia, friction=friction, threads=threads)[0]
     c = constants(robot)
     drive = _drive(robot, motor_inertia, friction)
     n = robot.n

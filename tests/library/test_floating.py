@@ -91,6 +91,8 @@ def test_both_drivers_give_the_same_bits(floating_robot):
     assert backward < 1e-14
     one = nedyn.ne(robot, q[5], v[5], a[5])
     assert one.shape == (robot.nv,) and np.array_equal(one, u[5])
+    low_level = newton_euler.ne_alpha(robot, q[5], v[5], a[5], motor_inertia=True, friction=True)
+    assert low_level.shape == (robot.nv,) and np.array_equal(low_level, u[5])
 
 
 def check_base_block(robot, q):
