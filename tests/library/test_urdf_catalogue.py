@@ -17,8 +17,8 @@ URDFS = {name: entry for name, entry in catalogue().items() if entry.origin.star
 # to lift silently.
 REFUSED = {
     "ur3": "<robot> (line 6) has no 'name' attribute",           # Pinocchio refuses it too
-    "quadrotor_base": "robot 'hector' has no movable joint",      # a free-flying base only
-    "iris_simple": "robot 'iris' has no movable joint",
+    "quadrotor_base": "robot 'hector' has no movable joint (with a floating base it loads as a single free body)",
+    "iris_simple": "robot 'iris' has no movable joint (with a floating base it loads as a single free body)",
 }
 
 # Pinocchio's budget on real robots (issue 3): 1e-10 relative. Seen: 4e-15 at worst.
@@ -95,7 +95,7 @@ def test_the_mobile_robots_are_those_the_srdfs_say_float():
         try:
             fixed = nedyn.load(name)
         except nedyn.ModelError:
-            continue                   # no movable joint (quadrotor_base, iris_simple): refused either way
+            continue                   # no movable joint (quadrotor_base, iris_simple): floating only
         free = nedyn.load(name, base="floating")
         assert (free.nq, free.nv, free.n) == (fixed.n + 7, fixed.n + 6, fixed.n), name
 
