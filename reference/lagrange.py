@@ -42,7 +42,11 @@ Modes and what they witness:
   is Unsupported: the engine reads DH tables only.
 - ``canonical`` (dynamics): any robot, from the Robot's arrays (parent, joint
   placements, axes, offsets, inertial parameters in the body frames, base, gravity,
-  motor inertia, gear ratio); it shares nedyn's reading of the file.
+  motor inertia, gear ratio); it shares nedyn's reading of the file. A floating base is
+  six more coordinates, a local chart of the base pose (three translations along the
+  root frame's axes, then rotations Rx Ry Rz), in which the energy method holds as for
+  any tree; at the chart's origin its rates are the root's body twist, and the chart's
+  answers are mapped to the body twist's coordinates (``FloatingLagrangeInstance``).
 
 Limits: no friction (answers are compared with ``robot.without_friction()``). Mimic
 joints are independent joints, as nedyn loads them (``Robot.mimic`` only records the
@@ -247,6 +251,45 @@ def _robot_model(robot) -> _Model:
                   np.array(robot.reflected_motor_inertia, dtype=float), np.array(robot.gravity, dtype=float))
 
 
+class _Arrays:
+    """Named arrays, read as a Robot's by ``_robot_model``."""
+
+    def __init__(self, **arrays):
+        self.__dict__.update(arrays)
+
+
+def _chart_robot(robot):
+    """A floating robot as a fixed-base tree in a local chart of its base pose: three
+    prismatic joints along the axes of the root frame's current pose, then three revolute
+    joints about x, y', z'' (R = Rx Ry Rz), then the root link's body and the robot's
+    joints. At the chart's origin its coordinates' rates are the root's body twist (v, w)
+    (``FloatingLagrangeInstance``). The arrays ``_robot_model`` reads, base at the
+    identity (the instance turns gravity into the root's frame)."""
+    n = robot.n
+    eye = np.eye(3)
+    chart_parent = [-1, 0, 1, 2, 3, 4]
+    parent = chart_parent + [5 if p < 0 else p + 6 for p in robot.parent]
+    zeros3 = np.zeros((6, 3))
+    masses = np.r_[np.zeros(5), robot.root_mass]
+    coms = np.vstack([np.zeros((5, 3)), robot.root_com])
+    inertias = np.concatenate([np.zeros((5, 3, 3)), [robot.root_inertia_com]])
+    return _Arrays(
+        n=n + 6, parent=tuple(parent), joint_types=("prismatic",) * 3 + ("revolute",) * 3 + tuple(robot.joint_types),
+        R_parent_joint=np.concatenate([np.tile(eye, (6, 1, 1)), robot.R_parent_joint]),
+        p_parent_joint=np.concatenate([zeros3, robot.p_parent_joint]),
+        axis=np.concatenate([eye, eye, robot.axis]), joint_offset=np.r_[np.zeros(6), robot.joint_offset],
+        base=np.eye(4), mass=np.r_[masses, robot.mass], com=np.concatenate([coms, robot.com]),
+        inertia_com=np.concatenate([inertias, robot.inertia_com]),
+        reflected_motor_inertia=np.r_[np.zeros(6), robot.reflected_motor_inertia], gravity=np.array(robot.gravity))
+
+
+def _quaternion_rotation(x, y, z, w) -> np.ndarray:
+    """The rotation of a unit quaternion, scalar last (the engine's own, not nedyn's)."""
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
 # -- the energy method ----------------------------------------------------------------------
 
 
@@ -351,8 +394,10 @@ class LagrangeEngine(Engine):
 
     def _open(self, robot, mode):
         if robot.floating:
-            raise Unsupported("the Euler-Lagrange witness is written for fixed bases (its coordinates are the joints'; "
-                              "a floating base's twist is not the rate of coordinates)")
+            if mode != "canonical":
+                raise Unsupported("the Euler-Lagrange witness reads DH tables itself, and a DH table has no floating "
+                                  "base: a floating robot is checked from nedyn's Robot (canonical)")
+            return FloatingLagrangeInstance(self, robot, mode, _robot_model(_chart_robot(robot)))
         if mode == "canonical":
             return LagrangeInstance(self, robot, mode, _robot_model(robot))
         try:
@@ -407,4 +452,49 @@ class LagrangeInstance(Instance):
 
     def _inverse_dynamics(self, q, qd, qdd):
         return self._mass_matrix(q) @ qdd + self._bias(q, qd)
+
+
+class FloatingLagrangeInstance(LagrangeInstance):
+    """A floating robot by the energy method in a local chart of its base pose
+    (``_chart_robot``): at the chart's origin the coordinates' rates xi_dot are the root's
+    body twist v, so M, g and the chart's Lagrange equations hold in nedyn's coordinates,
+    but the body twist's rate is xi_ddot + Jdot xi_dot. For the chart R = R0 Rx Ry Rz,
+    p = p0 + R0 t at its origin, Jdot (``_jdot``) has the linear rows -[w]x on t, and the
+    angular columns (0, -w_z, w_y) and (w_z, 0, 0) on the first two angles: Jdot v is
+    (-w x v, (w_y w_z, -w_x w_z, w_x w_y)). So u = M (a - Jdot v) + C_chart v + g, and the
+    Coriolis matrix in the body twist's coordinates is C = C_chart - M Jdot (with J = 1:
+    C v = c, and Mdot - 2C = (Mdot_chart - 2 C_chart) + (M Jdot - Jdot^T M) skew). It is
+    Pinocchio's computeCoriolisMatrix, measured to 2e-15 (tests/engines/test_floating_engines.py).
+    Gravity enters in the root's frame (R0^T g), the chart's base at the identity."""
+
+    def _at(self, q):
+        """(the chart's model for this base orientation, the chart's coordinates at its origin)."""
+        q = np.asarray(q, dtype=float)
+        R0 = _quaternion_rotation(*q[3:7])
+        return dataclasses.replace(self.model, gravity=R0.T @ self.model.gravity), np.r_[np.zeros(6), q[7:]]
+
+    def _static(self, q):
+        q = np.ascontiguousarray(q, dtype=float)
+        return self._remember(self._at_q, q.tobytes(), lambda: _mass_and_gravity(*self._at(q)))
+
+    def _C(self, q, qd):
+        q, qd = np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(qd, dtype=float)
+        return self._remember(self._at_state, q.tobytes() + qd.tobytes(), lambda: _christoffel(*self._at(q), qd))
+
+    @staticmethod
+    def _jdot(v):
+        """dJ/dt (nv, nv) of the chart at its origin, moving with the body twist v (nv,)."""
+        v = np.asarray(v, dtype=float)
+        wx, wy, wz = v[3:6]
+        out = np.zeros((len(v), len(v)))
+        out[:3, :3] = [[0.0, wz, -wy], [-wz, 0.0, wx], [wy, -wx, 0.0]]       # -[w]x
+        out[3:6, 3] = (0.0, -wz, wy)
+        out[3:6, 4] = (wz, 0.0, 0.0)
+        return out
+
+    def _coriolis_matrix(self, q, qd):
+        return self._C(q, qd) - self._mass_matrix(q) @ self._jdot(qd)
+
+    def _coriolis(self, q, qd):
+        return self._coriolis_matrix(q, qd) @ qd
 

@@ -27,16 +27,16 @@ def floating_states(robot, batch: int = 4, seed: int = 0):
     return q, v, a
 
 
-@pytest.mark.parametrize("mode", ["native", "canonical"])
-@pytest.mark.parametrize("engine", ["pinocchio", "mujoco"])
-@pytest.mark.parametrize("name", ROBOTS)
-def test_free_flyer_and_free_joint_agree_with_nedyn(name, engine, mode):
+@pytest.mark.parametrize("engine, mode", [("pinocchio", "native"), ("pinocchio", "canonical"), ("mujoco", "native"),
+                                          ("mujoco", "canonical"), ("lagrange", "canonical")])
+@pytest.mark.parametrize("name", ROBOTS + ("quadrotor_base",))
+def test_free_flyer_free_joint_and_the_energy_method_agree_with_nedyn(name, engine, mode):
     robot = nedyn.load(name, base="floating")
     with reference.engine(engine).load(robot, mode) as instance:
         found = engine_check.errors(instance, *floating_states(robot))
     expected = {"inverse_dynamics", "gravity", "coriolis", "mass_matrix", "momentum", "forward_dynamics"}
-    if engine == "pinocchio":
-        expected.add("coriolis_matrix")          # computeCoriolisMatrix; MuJoCo has none for a free joint
+    if engine != "mujoco":
+        expected.add("coriolis_matrix")          # Pinocchio's, and the chart's mapped; MuJoCo has none for a free joint
     assert set(found) == expected
     assert max(found.values()) < instance.engine.budget, found
 
@@ -60,7 +60,23 @@ def test_mujoco_keeps_nedyns_coordinates_apart_from_its_own():
 def test_engines_without_a_floating_base_say_why(engine):
     robot = nedyn.load("puma560" if engine in ("rtb", "published") else "solo", base="floating")
     with pytest.raises(reference.Unsupported, match="floating|fixed"):
-        reference.engine(engine).load(robot, "native" if engine != "lagrange" else "canonical")
+        reference.engine(engine).load(robot, "native")
+
+
+def test_the_energy_methods_chart_gives_pinocchios_coriolis_matrix():
+    """The Euler-Lagrange witness in its chart of the base (translation, then Rx Ry Rz):
+    C_chart - M Jdot, in the body twist's coordinates, is Pinocchio's computeCoriolisMatrix,
+    and Jdot v is the body twist's rate the chart's accelerations leave out."""
+    robot = nedyn.load("talos_reduced", base="floating").rigid_body()
+    q, v, _ = floating_states(robot, 2, seed=4)
+    with reference.engine("lagrange").load(robot, "canonical") as chart, \
+            reference.engine("pinocchio").load(robot, "native") as pinocchio:
+        for qk, vk in zip(q, v):
+            assert np.abs(chart._coriolis_matrix(qk, vk) - pinocchio._coriolis_matrix(qk, vk)).max() < 1e-12
+            jdot_v = chart._jdot(vk) @ vk
+            w = vk[3:6]
+            assert np.allclose(jdot_v[:3], -np.cross(w, vk[:3])) and np.allclose(
+                jdot_v[3:6], (w[1] * w[2], -w[0] * w[2], w[0] * w[1]))
 
 
 def test_pybullet_composes_the_floating_base_orientation_in_the_wrong_order():
