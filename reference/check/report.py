@@ -131,7 +131,7 @@ def _figures(result, folder: str, stem: str) -> list:
         if not any(getattr(ax, "name", "") == "3d" for ax in fig.axes):
             fig.subplots_adjust(left=0.75 / width, right=1 - 0.15 / width, bottom=bottom / height,
                                 top=1 - top / height, wspace=0.35)
-        fig.savefig(os.path.join(folder, name), dpi=90)
+        fig.savefig(os.path.join(folder, name), dpi=80)
         plt.close(fig)
         out.append((name, caption))
 
@@ -145,6 +145,7 @@ def _figures(result, folder: str, stem: str) -> list:
             by_engine[f"{r.engine} {r.mode}"] = np.maximum(e, r.error_by_joint)
         for label, errors in sorted(by_engine.items()):
             ax.semilogy(range(robot.nv), np.maximum(errors, 1e-18), "o-", ms=3, label=label)
+        ax.minorticks_off()                 # a log axis's minor ticks cost a third of the drawing, for nothing
         ax.set_xticks(range(robot.nv), names, rotation=90, fontsize=6)
         ax.set_ylabel("worst scaled error")
         ax.legend(fontsize=6, ncol=2)
