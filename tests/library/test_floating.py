@@ -203,8 +203,9 @@ def test_without_external_forces_only_gravity_changes_the_linear_momentum(floati
 
 @given(tree=trees(), seed=seeds)
 def test_random_floating_trees(tmp_path_factory, tree, seed):
-    """Random URDF trees with a free root: Pinocchio's free flyer reading the same text,
-    the two drivers, and the identities above."""
+    """Random URDF trees with a free root: Pinocchio's free flyer reading the same text, the
+    Euler-Lagrange witness in its chart of the base (u, c from the energy method, and its
+    mapped Christoffel C), the two drivers, and the identities above."""
     import reference
 
     path = tmp_path_factory.mktemp("tree") / "tree.urdf"
@@ -220,6 +221,16 @@ def test_random_floating_trees(tmp_path_factory, tree, seed):
                  [pin._coriolis_matrix(*x) for x in zip(q, v)])):
             error = scaled(ours, np.array(theirs))
             findings.record_worst("nedyn vs Pinocchio's free flyer on random trees", key, error, f"n={robot.n}")
+            assert error < ROUNDING, key
+    with reference.engine("lagrange").load(robot, "canonical") as energy:      # Euler-Lagrange, in a chart
+        for key, ours, theirs in (
+                ("u", nedyn.ne(robot, q, v, a), [energy._inverse_dynamics(*x) for x in zip(q, v, a)]),
+                ("c", nedyn.coriolis(robot, q, v), [energy._coriolis(*x) for x in zip(q, v)]),
+                ("C", nedyn.coriolis_matrix(robot, q, v, method="christoffel"),
+                 [energy._coriolis_matrix(*x) for x in zip(q, v)])):
+            error = scaled(ours, np.array(theirs))
+            findings.record_worst("nedyn vs the Euler-Lagrange witness on random floating trees", key, error,
+                                  f"n={robot.n}")
             assert error < ROUNDING, key
     assert np.array_equal(newton_euler.ne_alpha(robot, q.astype(complex), v, a).real,
                           newton_euler.ne_alpha(robot, q, v, a))
