@@ -27,6 +27,11 @@ and one over the ancestor pairs, O(n d) for a tree of depth d (O(n^2) on a chain
 - Forward dynamics qdd = M^-1 b by Featherstone's LTL factorisation M = L^T L, which
   keeps M's tree sparsity (no fill-in: L_ij != 0 only for j an ancestor of i), then two
   triangular solves.
+- A floating base is a six-axis joint at the root origin whose axes move with the root
+  body (Sdot = v_root x S_a): its block of M is the whole robot's composite inertia, its
+  rows of C follow from the same formulas, and the LTL factor takes its six coordinates
+  as a chain ahead of the joints (``coordinate_parent``). C is then Pinocchio's
+  computeCoriolisMatrix with a free flyer.
 
 Every spatial quantity of body i has the axes of the base frame and is taken about the
 body origin p_i (``nedyn.spatial``; Pinocchio's LOCAL_WORLD_ALIGNED frames): a subtree's
