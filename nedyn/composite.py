@@ -107,7 +107,7 @@ def constants(robot: Robot) -> CompositeConstants:
         m_root, c_root = robot.root_mass, robot.root_com
         I_root = robot.root_inertia_com + m_root * (c_root @ c_root * np.eye(3) - np.outer(c_root, c_root))
         found = _CONSTANTS[robot] = CompositeConstants(
-            np.array(robot.parent, dtype=np.int64), np.array([t == PRISMATIC for t in robot.joint_types]),
+            np.array(robot.parent, dtype=np.int64), robot.is_prismatic,
             contiguous(np.stack([robot.R_parent_joint, R_z, R_z @ z_cross, I_body], axis=1), dtype=float),
             contiguous(np.stack([robot.p_parent_joint, np.einsum("nij,nj->ni", robot.R_parent_joint, z),
                                  m[:, None] * c], axis=1), dtype=float),

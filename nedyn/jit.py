@@ -28,6 +28,12 @@ except ImportError:
 AVAILABLE = numba is not None
 
 
+#: every function marked ``jitable``, in order: numba names compiled code by module and
+#: qualified name (plus a per-process counter), so two of one name could be linked in
+#: place of each other (``newton_euler._specialise``); a test keeps the names distinct
+JITABLE: list = []
+
+
 def jitable(fn=None, *, inline: bool = False):
     """Mark fn as callable from compiled code (a no-op without numba): ``@jitable``, or
     ``@jitable(inline=True)`` for a function whose compiled code must be one piece with
@@ -38,6 +44,7 @@ def jitable(fn=None, *, inline: bool = False):
     inline functions as large as the steps)."""
     if fn is None:
         return lambda f: jitable(f, inline=inline)
+    JITABLE.append(fn)
     if not AVAILABLE:
         return fn
     return register_jitable(forceinline=True)(fn) if inline else register_jitable(fn)

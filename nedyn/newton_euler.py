@@ -455,17 +455,27 @@ def _backward(prismatic, plain, m, own, par, R, axis, mass, com, inertia, r_join
 
 def _specialise(prismatic: bool, plain: bool) -> tuple:
     """``_forward`` and ``_backward`` for one joint type and one variant, prismatic and
-    plain closure variables, so constants of the compiled code."""
+    plain closure variables, so constants of the compiled code.
 
-    @jitable
+    Each closure gets a qualified name of its own ("forward_prismatic_plain", ...). numba
+    names the machine code of a function by its qualified name, a counter of the process
+    that compiled it and its argument types (numba issue 10486). Under one shared name,
+    a kernel loaded from numba's disk cache, compiled by a process that had counted
+    differently, could call the machine code of another variant already in this process.
+    Measured, with a cache grown over many sessions and one test order: a prismatic
+    joint's wrench went through the revolute steps (J^T w off by as much as w itself).
+    Distinct names cannot be linked in place of each other."""
+
     def forward(m, own, par, R, axis, r_joint, axis_in_parent):
         _forward(prismatic, plain, m, own, par, R, axis, r_joint, axis_in_parent)
 
-    @jitable
     def backward(m, own, par, R, axis, mass, com, inertia, r_joint, d0, d1, d2, d3):
         _backward(prismatic, plain, m, own, par, R, axis, mass, com, inertia, r_joint, d0, d1, d2, d3)
 
-    return forward, backward
+    variant = ("prismatic" if prismatic else "revolute") + ("_plain" if plain else "_reference")
+    for step in (forward, backward):
+        step.__name__ = step.__qualname__ = f"{step.__name__}_{variant}"
+    return jitable(forward), jitable(backward)
 
 
 _FORWARD_RP, _BACKWARD_RP = _specialise(False, True)      # revolute, plain NE

@@ -227,7 +227,7 @@ class Robot:
     @property
     def is_prismatic(self) -> np.ndarray:
         """Boolean array, shape (n,): True for prismatic joints (De Luca's sigma)."""
-        return np.array([t == PRISMATIC for t in self.joint_types])
+        return np.array([t == PRISMATIC for t in self.joint_types], dtype=bool)     # bool for n = 0 too
 
     @property
     def base_link(self) -> str:

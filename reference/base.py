@@ -105,11 +105,22 @@ class Engine:
         found from the robot and its file (naming the links or joints), most specific first."""
         return []
 
+    def refusal(self, robot, mode: str) -> str | None:
+        """Why the engine cannot represent robot in mode, when the robot alone says so (a
+        floating base it has no joint for, a URDF where it reads DH tables), else None.
+        Decided without the engine's state or files: the harness asks it in its main
+        process and forks no engine process for a refusal. Subclasses extend it; refusals
+        that need the engine's own reading of the file stay in ``_open``."""
+        if mode not in self.modes:
+            return f"{self.name} has no {mode!r} mode (modes: {', '.join(self.modes)})"
+        return None
+
     def load(self, robot, mode: str = "native") -> "Instance":
         """Load a nedyn Robot into the engine. Raises Unsupported with the reason
-        when the engine cannot represent it in that mode."""
-        if mode not in self.modes:
-            raise Unsupported(f"{self.name} has no {mode!r} mode (modes: {', '.join(self.modes)})")
+        when the engine cannot represent it in that mode (``refusal``, then ``_open``)."""
+        reason = self.refusal(robot, mode)
+        if reason is not None:
+            raise Unsupported(reason)
         return self._open(robot, mode)
 
     def _open(self, robot, mode: str) -> "Instance":

@@ -1,6 +1,7 @@
 """An Euler-Lagrange reference engine: the dynamics by the energy method, written
 independently of nedyn's Newton-Euler code (it imports numpy, tomllib and, from the
-project, only ``reference.base``, ``nedyn.quantities`` and the type ``nedyn.dh.DHTable``).
+project, only ``reference.base``, ``reference.dh_text`` (the DH file's rows), ``nedyn.quantities``
+and the type ``nedyn.dh.DHTable``).
 
 What it computes, and how:
 
@@ -65,6 +66,7 @@ from nedyn.dh import DHTable
 from nedyn.quantities import QUANTITIES
 
 from .base import DYNAMICS, PARSING, Engine, Instance, Unsupported
+from .dh_text import dh_rows, has_dh_table
 
 #: the complex step: Im f(x + i H dx) / H is f'(x) dx to rounding
 H = 1e-20
@@ -130,20 +132,6 @@ def _ancestry(parent) -> tuple:
 # DH tables, read by the engine itself
 
 
-def _dh_rows(robot) -> tuple:
-    """(convention, rows as dicts, whether from the file): the DH file read with tomllib,
-    or the robot's DHTable (robot built in code); Unsupported for anything else."""
-    if robot.path and str(robot.path).endswith(".toml"):
-        with open(robot.path, "rb") as f:
-            doc = tomllib.load(f)
-        return doc["convention"], doc["joints"], True
-    table = robot.description
-    if not isinstance(table, DHTable):
-        raise Unsupported("the Euler-Lagrange witness reads DH tables itself; for a URDF it works from "
-                          "nedyn's Robot: canonical only")
-    return table.convention, [dataclasses.asdict(j) for j in table.joints], False
-
-
 def _dh_matrices(convention: str, theta, d, a, alpha):
     """The DH link transforms (B, n, 4, 4) in closed form: theta and d (B, n), real or
     complex; a and alpha (n,)."""
@@ -165,7 +153,7 @@ def _dh_matrices(convention: str, theta, d, a, alpha):
 
 
 def _dh_model(robot) -> _Model:
-    convention, rows, from_file = _dh_rows(robot)
+    convention, rows, from_file = dh_rows(robot)
     n = len(rows)
     if n != robot.n:
         where = robot.path if from_file else "its DH table"
@@ -392,11 +380,17 @@ class LagrangeEngine(Engine):
     def version(self) -> str:
         return "nedyn's Euler-Lagrange witness"
 
+    def refusal(self, robot, mode):
+        if robot.floating and mode != "canonical":
+            return ("the Euler-Lagrange witness reads DH tables itself, and a DH table has no floating "
+                    "base: a floating robot is checked from nedyn's Robot (canonical)")
+        if mode == "native" and not has_dh_table(robot):
+            return ("the Euler-Lagrange witness reads DH tables itself; for a URDF it works from "
+                    "nedyn's Robot: canonical only")
+        return super().refusal(robot, mode)
+
     def _open(self, robot, mode):
         if robot.floating:
-            if mode != "canonical":
-                raise Unsupported("the Euler-Lagrange witness reads DH tables itself, and a DH table has no floating "
-                                  "base: a floating robot is checked from nedyn's Robot (canonical)")
             return FloatingLagrangeInstance(self, robot, mode, _robot_model(_chart_robot(robot)))
         if mode == "canonical":
             return LagrangeInstance(self, robot, mode, _robot_model(robot))

@@ -61,7 +61,7 @@ from lxml import etree
 from nedyn.inertia_tensor import INERTIA_RTOL
 
 from .base import Ablation, Engine, Instance, Unsupported
-from .urdf_text import body_names, robot_urdf_path, stripped, to_text
+from .urdf_text import body_names, robot_urdf_path, stripped, to_text, urdf_refusal
 
 _REASONS = [
     ("A + B >= C", "inertia breaks the triangle inequality"),
@@ -108,6 +108,10 @@ class MujocoEngine(Engine):
                                     "inertia not zero; agrees with fusestatic off)",
                                     {"fusestatic": False}, mode, None, "engine"))
         return out
+
+    def refusal(self, robot, mode):
+        reason = urdf_refusal(robot, "MuJoCo") if mode == "native" else None
+        return reason if reason is not None else super().refusal(robot, mode)
 
     def _open(self, robot, mode):
         import mujoco

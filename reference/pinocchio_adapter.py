@@ -32,7 +32,7 @@ import numpy as np
 from nedyn.quantities import QUANTITIES
 
 from .base import Engine, Instance, Unsupported
-from .urdf_text import robot_urdf_path
+from .urdf_text import robot_urdf_path, urdf_refusal
 
 
 class PinocchioEngine(Engine):
@@ -44,6 +44,10 @@ class PinocchioEngine(Engine):
     budget = 1e-12
     budget_reason = "double precision and the same recursive algorithms (RNEA, CRBA, ABA)"
     compared_with = "without_friction"
+
+    def refusal(self, robot, mode):
+        reason = urdf_refusal(robot, "Pinocchio") if mode == "native" else None
+        return reason if reason is not None else super().refusal(robot, mode)
 
     def _open(self, robot, mode):
         import pinocchio as pin

@@ -48,13 +48,15 @@ class PublishedEngine(Engine):
     def version(self) -> str:
         return "stored figures"
 
-    def _open(self, robot, mode):
+    def refusal(self, robot, mode):
         if robot.floating:
-            raise Unsupported("the published figures are of robots with their base fixed")
-        found = figures(robot.name)
-        if not found:
-            raise Unsupported(f"no published figures are stored for {robot.name!r}")
-        return PublishedInstance(self, robot, mode, found)
+            return "the published figures are of robots with their base fixed"
+        if not figures(robot.name):
+            return f"no published figures are stored for {robot.name!r}"
+        return super().refusal(robot, mode)
+
+    def _open(self, robot, mode):
+        return PublishedInstance(self, robot, mode, figures(robot.name))
 
 
 class PublishedInstance(Instance):

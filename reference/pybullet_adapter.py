@@ -60,7 +60,7 @@ from nedyn.inertia_tensor import triangle_inequality_problem
 
 from .base import Ablation, Engine, Instance, Unsupported
 from .silence import silenced
-from .urdf_text import from_robot, robot_urdf_path, stripped, to_text
+from .urdf_text import from_robot, robot_urdf_path, stripped, to_text, urdf_refusal
 
 _ZERO_INERTIAL = ('<inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/>'
                   '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>')
@@ -249,9 +249,13 @@ class PybulletEngine(Engine):
                                 {**every, "prediagonalise": True}, mode, zeroed, "engine"))
         return out + [diagonalises]
 
-    def _open(self, robot, mode):
+    def refusal(self, robot, mode):
         if robot.floating:
-            raise Unsupported(FLOATING_REASON)
+            return FLOATING_REASON
+        reason = urdf_refusal(robot, "PyBullet") if mode == "native" else None
+        return reason if reason is not None else super().refusal(robot, mode)
+
+    def _open(self, robot, mode):
         if mode == "native":      # the file as written: only visuals and collisions stripped
             text = prepared(stripped(robot_urdf_path(robot, "PyBullet")), robot.name, **self.repairs)
         else:                     # nedyn's Robot: explicit inertials, refused where PyBullet would zero one

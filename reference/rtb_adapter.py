@@ -22,29 +22,12 @@ Traps handled (each with a test in tests/engines/test_engine_traps.py that fails
 
 from __future__ import annotations
 
-import tomllib
-
 import numpy as np
-
-from nedyn.dh import DHTable
 
 from nedyn.quantities import QUANTITIES
 
 from .base import DYNAMICS, PARSING, Ablation, Engine, Instance, Unsupported
-
-
-def _rows(robot) -> tuple:
-    """(convention, [joint rows as dicts]) from the DH file, or the robot's DHTable."""
-    if robot.path and str(robot.path).endswith(".toml"):
-        with open(robot.path, "rb") as f:
-            doc = tomllib.load(f)
-        return doc["convention"], doc["joints"]
-    table = robot.description
-    if not isinstance(table, DHTable):
-        raise Unsupported("robotics-toolbox-python is used for DH robots only: its URDF robots "
-                          "ignore link rotational inertia")
-    import dataclasses
-    return table.convention, [dataclasses.asdict(j) for j in table.joints]
+from .dh_text import dh_rows, has_dh_table
 
 
 def _link(rtb, convention: str, row: dict):
@@ -84,10 +67,15 @@ class RtbEngine(Engine):
                          f"adds the base-frame gravity ({g}) into a variable later joints reuse (its Python path "
                          "rne_python agrees)", {"python": True}, mode, None, "engine")]
 
-    def _open(self, robot, mode):
+    def refusal(self, robot, mode):
         if robot.floating:
-            raise Unsupported("robotics-toolbox-python's DHRobot has a fixed base: no floating-base dynamics")
-        convention, rows = _rows(robot)          # Unsupported for URDF robots, before the import
+            return "robotics-toolbox-python's DHRobot has a fixed base: no floating-base dynamics"
+        if not has_dh_table(robot):
+            return "robotics-toolbox-python is used for DH robots only: its URDF robots ignore link rotational inertia"
+        return super().refusal(robot, mode)
+
+    def _open(self, robot, mode):
+        convention, rows, _ = dh_rows(robot)
         import roboticstoolbox as rtb
         from spatialmath import SE3
 

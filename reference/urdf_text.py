@@ -7,13 +7,21 @@ import numpy as np
 from lxml import etree
 
 
+def urdf_refusal(robot, engine: str) -> str | None:
+    """Why engine cannot read the robot's own file in native mode (it is a DH table), or None."""
+    if not (robot.path and str(robot.path).lower().endswith(".urdf")):
+        return (f"native mode has {engine} read the robot's URDF, and {robot.name!r} comes from a DH table: "
+                "use the canonical mode")
+    return None
+
+
 def robot_urdf_path(robot, engine: str) -> str:
     """The URDF file a robot was loaded from, or Unsupported for a DH robot."""
     from .base import Unsupported
 
-    if not (robot.path and str(robot.path).lower().endswith(".urdf")):
-        raise Unsupported(f"native mode has {engine} read the robot's URDF, and {robot.name!r} "
-                          "comes from a DH table: use the canonical mode")
+    reason = urdf_refusal(robot, engine)
+    if reason is not None:
+        raise Unsupported(reason)
     return str(robot.path)
 
 

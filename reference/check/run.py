@@ -232,18 +232,42 @@ def _records_of(outcome, task) -> list:
             _unsupported(case.label, registry.engine(engine_name), modes, reason)]
 
 
+def _refused(case: Case, engine_name: str, modes: tuple):
+    """("ok", records) of an engine that refuses the case in every mode by ``Engine.refusal``
+    (the robot alone says so), found in this process; None when a mode must be loaded, in
+    a process of its own (and when asking raised: that process reports it)."""
+    try:
+        engine = registry.engine(engine_name)
+        reasons = {mode: engine.refusal(case.robot, mode) for mode in modes if mode in engine.modes}
+    except Exception:           # a faulty adapter: its own process turns this into records
+        return None
+    if not reasons or any(reason is None for reason in reasons.values()):
+        return None
+    return "ok", [r for mode, reason in reasons.items() for r in _unsupported(case.label, engine, (mode,), reason)]
+
+
 def _preload(engines: tuple, cases: list) -> None:
-    """Import the engines once, before the processes fork: each process then starts in
-    milliseconds (its engine state, made after the fork, is still its own)."""
+    """Import the engines, and load nedyn's compiled kernels, once before the processes
+    fork: each process then starts in milliseconds (its engine state, made after the fork,
+    is still its own). Each kernel a comparison calls is loaded from numba's disk cache
+    by evaluating every quantity on one case of each kind (fixed chain, fixed tree,
+    floating): a process that loads them itself spends about 70 ms doing so."""
     for name in engines:
         for module in registry.engine_class(name).preload:
             try:
                 importlib.import_module(module)
             except ImportError:          # the engine's own load says so, as Unsupported
                 pass
-    for case in cases[:1]:               # and nedyn's compiled driver, once
-        states = case.states
-        nedyn.ne(case.robot, states.q[:1], states.qd[:1], states.qdd[:1])
+    kinds = {}
+    for case in cases:
+        kinds.setdefault((case.robot.floating, case.robot.is_chain), case)
+    for case in kinds.values():
+        with np.errstate(all="ignore"):
+            for quantity in QUANTITIES.values():
+                try:
+                    quantity.evaluate(case.robot, **case.states._asdict())
+                except Exception:        # the comparison itself reports it, in its process
+                    pass
 
 
 def run(cases: list, engines: tuple | None = None, modes: tuple = ("native", "canonical"), jobs: int = 1,
@@ -258,13 +282,16 @@ def run(cases: list, engines: tuple | None = None, modes: tuple = ("native", "ca
     engines = registry.names() if engines is None else tuple(engines)
     tasks = [(case, e, tuple(modes)) for case in cases for e in engines]
     _preload(engines, cases)
-    count = [0]
+    outcomes = [_refused(*task) for task in tasks]          # decided here: no process for a refusal
+    forked = [k for k, outcome in enumerate(outcomes) if outcome is None]
+    count = [len(tasks) - len(forked)]
 
     def done(k):
         count[0] += 1
-        _progress(progress, count[0], len(tasks), tasks[k][0].label)
+        _progress(progress, count[0], len(tasks), tasks[forked[k]][0].label)
 
-    outcomes = _isolated(tasks, jobs, timeout, done)
+    for k, outcome in zip(forked, _isolated([tasks[k] for k in forked], jobs, timeout, done)):
+        outcomes[k] = outcome
     results = [_result(case, [_records_of(o, t) for o, t in zip(outcomes, tasks) if t[0] is case]) for case in cases]
     if progress:
         sys.stderr.write("\n")

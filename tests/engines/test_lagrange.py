@@ -153,12 +153,12 @@ def test_a_robot_stripped_of_its_motor_inertia_is_stripped_in_native_mode_too():
 # -- 4: independence --------------------------------------------------------------------------
 
 ALLOWED_IMPORTS = {"__future__", "dataclasses", "tomllib", "typing", "numpy", "nedyn.quantities", "nedyn.dh",
-                   "reference.base"}
+                   "reference.base", "reference.dh_text"}
 
 
-def test_imports_are_only_numpy_tomllib_and_the_interface():
+def _imports(path) -> set:
     imported = set()
-    for node in ast.walk(ast.parse(SOURCE.read_text())):
+    for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):
             imported |= {alias.name for alias in node.names}
         elif isinstance(node, ast.ImportFrom):
@@ -166,8 +166,17 @@ def test_imports_are_only_numpy_tomllib_and_the_interface():
             imported.add(f"reference.{module}" if node.level else module)
             if node.module == "nedyn.dh":
                 assert {alias.name for alias in node.names} == {"DHTable"}     # the type check only
+    return imported
+
+
+def test_imports_are_only_numpy_tomllib_and_the_interface():
+    """The witness and the DH reader it shares with the toolbox's adapter import nothing of
+    nedyn's dynamics (nedyn.dh only for the type DHTable)."""
+    imported = _imports(SOURCE)
     assert imported <= ALLOWED_IMPORTS, imported - ALLOWED_IMPORTS
     assert "reference.base" in imported and "numpy" in imported
+    shared = _imports(SOURCE.parent / "dh_text.py")
+    assert shared <= ALLOWED_IMPORTS - {"reference.dh_text"}, shared - ALLOWED_IMPORTS
 
 
 NE_MODULES = ("newton_euler", "ne_steps", "dynamics", "kinematics", "vec3", "simulation", "factorisation",

@@ -3,6 +3,7 @@ engine registered here runs through `nedyn check` like the real ones: its record
 verdicts, its crashes and hangs, its version in the JSON."""
 
 import faulthandler
+import importlib
 import json
 import os
 import signal
@@ -34,8 +35,15 @@ class NedynItselfEngine(Engine):
         if fault == "nan":
             self.wrong_by = float("nan")
 
+    def refusal(self, robot, mode):
+        if self.fault == "refuse":
+            return f"selfcheck refuses {robot.name}"
+        if self.fault == "refusal raises":
+            raise RuntimeError("selfcheck cannot tell")
+        return super().refusal(robot, mode)
+
     def _open(self, robot, mode):
-        if self.fault == "crash":
+        if self.fault in ("crash", "refuse"):       # a refused robot is never opened: it would crash
             faulthandler.disable()          # pytest's handler would print this process's stack
             os.kill(os.getpid(), signal.SIGSEGV)
         if self.fault == "hang":
@@ -108,6 +116,31 @@ def test_an_engine_that_crashes_or_hangs_costs_only_its_records(tmp_path, capsys
                for r in broken)
     others = [r for r in doc["records"] if r["model"] == "ur5" and r["engine"] == "pinocchio" and r["mode"] == "native"]
     assert {r["status"] for r in others} == {"agree"}         # the run went on
+
+
+def test_a_refusal_is_decided_without_a_process(tmp_path, capsys, registered, monkeypatch):
+    """Engine.refusal is asked in the main process: a refused robot is never opened (this
+    engine's _open would crash), and no process is forked for it."""
+    run_module = importlib.import_module("reference.check.run")     # reference.check.run is also a function
+    forked = []
+    isolated = run_module._isolated
+    monkeypatch.setattr(run_module, "_isolated", lambda tasks, *a: forked.extend(tasks) or isolated(tasks, *a))
+    registered(fault="refuse")
+    status, doc = check_json(tmp_path, capsys, "ur5", "--engines", "selfcheck,pinocchio")
+    mine = [r for r in doc["records"] if r["engine"] == "selfcheck"]
+    assert status == 0 and len(mine) == len(QUANTITIES)
+    assert all(r["status"] == "unsupported" and r["cause"] == "selfcheck refuses ur5" and not r.get("evidence")
+               for r in mine)
+    assert [engine for _, engine, _ in forked] == ["pinocchio"]
+
+
+def test_a_refusal_that_raises_is_reported_by_the_engine_process(tmp_path, capsys, registered):
+    registered(fault="refusal raises")
+    status, doc = check_json(tmp_path, capsys, "ur5", "--engines", "selfcheck,pinocchio")
+    mine = [r for r in doc["records"] if r["engine"] == "selfcheck"]
+    assert status == 0 and {r["cause"] for r in mine} == \
+        {"the check of selfcheck on ur5 failed: RuntimeError: selfcheck cannot tell"}
+    assert {r["evidence"]["fault"] for r in mine} == {"error"}
 
 
 def test_an_unknown_engine_is_refused_with_the_registered_names(capsys, registered):

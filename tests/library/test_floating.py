@@ -332,6 +332,25 @@ def test_a_robot_without_joints_is_a_single_free_body(name):
     assert np.abs(np.linalg.norm(motion.q[:, 3:7], axis=1) - 1).max() < 1e-15
 
 
+def test_a_robot_without_joints_takes_the_same_compiled_kernels():
+    """Its joint arrays are empty but typed as any robot's (is_prismatic bool, not float64):
+    no kernel is compiled again for it, which in the harness cost every engine process
+    loading a second version from numba's cache."""
+    from nedyn import composite
+
+    robot = nedyn.load("quadrotor_base", base="floating")
+    assert robot.is_prismatic.dtype == bool and robot.is_prismatic.shape == (0,)
+    if not composite.COMPILED:
+        pytest.skip("numba is not installed: no compiled kernel")
+    other = nedyn.load("solo", base="floating")
+    for r in (other, robot):
+        q, v, _ = random_states(r, 2)
+        nedyn.inertia(r, q)
+        nedyn.coriolis_matrix(r, q, v)
+    compiled = composite._terms_over_states.signatures
+    assert len({s[1] for s in compiled}) == 1, compiled          # the prismatic flags: one type
+
+
 @pytest.mark.parametrize("name", ["solo", "talos_reduced"])
 def test_simulate_conserves_energy_to_fourth_order_and_keeps_the_quaternion_unit(name):
     """Free motion under gravity: the energy error of RKMK4 falls 16-fold when the step

@@ -334,3 +334,19 @@ def test_the_kernels_come_from_the_disk_cache_in_a_new_process():
     run(code)                                   # compiles and writes the cache if it is stale
     hits, misses, one_hits, one_misses = map(int, run(code).split())
     assert (hits, misses, one_hits, one_misses) == (1, 0, 1, 0)
+
+
+def test_every_compiled_step_has_a_name_of_its_own():
+    """numba names machine code by module, qualified name, a per-process counter and the
+    argument types; two jitable functions of one name (closures of one factory) could be
+    linked in place of each other when a kernel comes from the disk cache, written by a
+    process that counted differently (numba issue 10486). It happened: the prismatic steps
+    of newton_euler._specialise ran as revolute ones after some test orders."""
+    import nedyn.composite, nedyn.kinematics  # noqa: F401  (every module with compiled steps)
+
+    names = [(fn.__module__, fn.__qualname__) for fn in jit.JITABLE]
+    assert len(names) == len(set(names)), sorted({n for n in names if names.count(n) > 1})
+    specialised = {fn.__qualname__ for fn in jit.JITABLE if fn.__module__ == "nedyn.newton_euler"
+                   and fn.__qualname__.startswith(("forward_", "backward_"))}
+    assert specialised == {f"{step}_{joint}_{variant}" for step in ("forward", "backward")
+                           for joint in ("revolute", "prismatic") for variant in ("plain", "reference")}
