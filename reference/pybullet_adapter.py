@@ -311,13 +311,18 @@ class PybulletInstance(Instance):
         for a in arrays:
             x = np.zeros(self.robot.n)
             x[self._index] = a
-            out.append([float(v) for v in x])
+            out.append(x.tolist())
         return out
+
+    def _batched(self, quantity, method=None, **arrays):
+        """State by state, with PyBullet's prints silenced once around the whole batch (per
+        call, redirecting the descriptors cost more than PyBullet's own computation)."""
+        with silenced():
+            return super()._batched(quantity, method, **arrays)
 
     def _inverse_dynamics(self, q, qd, qdd):
         q_, qd_, qdd_ = self._lists(np.asarray(q) + self._offset, qd, qdd)
-        with silenced():
-            u = self.p.calculateInverseDynamics(self.body, q_, qd_, qdd_, physicsClientId=self.client)
+        u = self.p.calculateInverseDynamics(self.body, q_, qd_, qdd_, physicsClientId=self.client)
         return np.asarray(u)[self._index]
 
     def _gravity(self, q):
@@ -328,7 +333,6 @@ class PybulletInstance(Instance):
 
     def _mass_matrix(self, q):
         (q_,) = self._lists(np.asarray(q) + self._offset)
-        with silenced():
-            M = np.asarray(self.p.calculateMassMatrix(self.body, q_, physicsClientId=self.client))
+        M = np.asarray(self.p.calculateMassMatrix(self.body, q_, physicsClientId=self.client))
         return M[np.ix_(self._index, self._index)]
 

@@ -118,6 +118,7 @@ def _figures(result, folder: str, stem: str) -> list:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
 
     robot, states = result.case.robot, result.case.states
     answered = [r for r in result.records if r.error_by_joint and _at_sampled_states(r)]
@@ -146,6 +147,8 @@ def _figures(result, folder: str, stem: str) -> list:
         for label, errors in sorted(by_engine.items()):
             ax.semilogy(range(robot.nv), np.maximum(errors, 1e-18), "o-", ms=3, label=label)
         ax.minorticks_off()                 # a log axis's minor ticks cost a third of the drawing, for nothing
+        # "1e-16" as plain text: mathtext's 10^-16 is parsed label by label
+        ax.yaxis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:.0e}"))
         ax.set_xticks(range(robot.nv), names, rotation=90, fontsize=6)
         ax.set_ylabel("worst scaled error")
         ax.legend(fontsize=6, ncol=2)
@@ -167,9 +170,9 @@ def _figures(result, folder: str, stem: str) -> list:
         fig = plt.figure(figsize=(4.5, 4.5))
         ax = fig.add_subplot(projection="3d")
         points = np.vstack([T_root[:3, 3], T[:, :3, 3]])
-        for i, p in enumerate(robot.parent):
-            a, b = points[p + 1], points[i + 1]
-            ax.plot(*zip(a, b), "k-", lw=1.5)
+        links = np.full((3 * robot.n, 3), np.nan)         # parent -> child segments, nan between them:
+        links[0::3], links[1::3] = points[np.asarray(robot.parent, dtype=int) + 1], points[1:]   # one line
+        ax.plot(*links.T, "k-", lw=1.5)
         ax.scatter(*points.T, s=8, c="tab:red")
         if robot.floating:                  # the free root's pose: its frame's axes, x red, y green, z blue
             size = 0.25 * max(float(np.ptp(points, axis=0).max()), 0.1)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ctypes
 import dataclasses
+import gc
 import importlib
 import multiprocessing
 import os
@@ -290,8 +291,12 @@ def run(cases: list, engines: tuple | None = None, modes: tuple = ("native", "ca
         count[0] += 1
         _progress(progress, count[0], len(tasks), tasks[forked[k]][0].label)
 
-    for k, outcome in zip(forked, _isolated([tasks[k] for k in forked], jobs, timeout, done)):
-        outcomes[k] = outcome
+    gc.freeze()         # the collector of a forked process then leaves the parent's objects (and their pages) alone
+    try:
+        for k, outcome in zip(forked, _isolated([tasks[k] for k in forked], jobs, timeout, done)):
+            outcomes[k] = outcome
+    finally:
+        gc.unfreeze()
     results = [_result(case, [_records_of(o, t) for o, t in zip(outcomes, tasks) if t[0] is case]) for case in cases]
     if progress:
         sys.stderr.write("\n")
