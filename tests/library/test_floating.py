@@ -126,7 +126,11 @@ def check_locked_joints_move_as_one_body(robot, q, v, a):
     v[:, 6:] = a[:, 6:] = 0.0
     M = nedyn.inertia(robot, q)
     assert np.array_equal(M, M.transpose(0, 2, 1))
-    assert np.linalg.eigvalsh(M)[:, 0].min() >= -1e-12 * np.abs(M).max()
+    smallest = np.linalg.eigvalsh(M)[:, 0].min()
+    assert smallest >= -1e-12 * np.abs(M).max()
+    inertias = np.concatenate([[robot.root_inertia_com], robot.inertia_com])
+    if min(robot.root_mass, robot.mass.min(initial=np.inf)) > 0 and np.linalg.eigvalsh(inertias).min() > 0:
+        assert smallest > 0             # every body's spatial inertia definite: M is
     I = M[:, :6, :6]
     R = floating.rotation(q[:, 3:7])
     gravity = np.concatenate([np.einsum("bji,j->bi", R, robot.gravity), np.zeros((len(q), 3))], axis=1)
@@ -185,6 +189,20 @@ def check_factorisation(robot, q, v):
     assert scaled(M, nedyn.inertia(robot, q, method="ne")) < 1e-13
 
 
+def check_batch_equals_loop(robot, q, v, a):
+    """Each state of a batch gives the numbers it gives alone, (nq,) and (1, nq) alike."""
+    batch = {"u": nedyn.ne(robot, q, v, a), "M": nedyn.inertia(robot, q), "g": nedyn.gravity(robot, q),
+             "C": nedyn.coriolis_matrix(robot, q, v, method="christoffel"), "p": nedyn.momentum(robot, q, v)}
+    for k in range(len(q)):
+        alone = {"u": nedyn.ne(robot, q[k], v[k], a[k]), "M": nedyn.inertia(robot, q[k]),
+                 "g": nedyn.gravity(robot, q[k]), "C": nedyn.coriolis_matrix(robot, q[k], v[k], method="christoffel"),
+                 "p": nedyn.momentum(robot, q[k], v[k])}
+        for key, value in alone.items():
+            assert value.shape == batch[key].shape[1:], key
+            assert np.array_equal(value, batch[key][k]), key
+        assert np.array_equal(nedyn.ne(robot, q[k:k + 1], v[k:k + 1], a[k:k + 1])[0], batch["u"][k])
+
+
 def test_the_christoffel_matrix_factorises_c_and_mdot(floating_robot):
     check_factorisation(floating_robot, *random_states(floating_robot, 3, seed=14)[:2])
 
@@ -235,6 +253,7 @@ def test_random_floating_trees(tmp_path_factory, tree, seed):
     assert np.array_equal(newton_euler.ne_alpha(robot, q.astype(complex), v, a).real,
                           newton_euler.ne_alpha(robot, q, v, a))
     check_base_block(robot, q[0])
+    check_batch_equals_loop(robot, q, v, a)
     check_locked_joints_move_as_one_body(robot, q, v, a)
     check_factorisation(robot, q, v)
     check_gravity_gradient(robot, q[0])
