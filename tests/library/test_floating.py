@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given, settings
 
 import findings
 import nedyn
@@ -384,6 +384,28 @@ def test_simulate_conserves_energy_to_fourth_order_and_keeps_the_quaternion_unit
         assert np.abs(np.linalg.norm(motion.q[:, 3:7], axis=1) - 1).max() < 1e-15
         assert motion.q.shape == (steps + 1, robot.nq) and motion.qdd.shape == (steps + 1, robot.nv)
     assert 12 < drift[0] / drift[1] < 20, drift
+
+
+@settings(max_examples=max(5, settings.default.max_examples // 20))      # each example: 140 RKMK4 steps
+@given(tree=trees(), seed=seeds)
+def test_simulating_random_floating_trees_conserves_energy_to_fourth_order(tmp_path_factory, tree, seed):
+    """Free motion of a random floating tree under gravity (every link massive), 0.2 s in
+    20, 40 and 80 steps: the energy error of RKMK4 falls about 16-fold in the last halving
+    (measured 11 to 18 over random trees; order 3.2 to 4.8 accepted), and the quaternion
+    stays unit to rounding."""
+    path = tmp_path_factory.mktemp("tree") / "tree.urdf"
+    path.write_text(to_urdf(tree))
+    robot = nedyn.load(path, base="floating").rigid_body()
+    assume(robot.mass.min(initial=1.0) > 0 and robot.root_mass > 0)
+    q0, v0, _ = random_states(robot, 1, seed=seed)
+    drift = []
+    for steps in (20, 40, 80):
+        motion = nedyn.simulate(robot, q0[0], v0[0], np.zeros(robot.nv), np.linspace(0.0, 0.2, steps + 1))
+        energy = nedyn.kinetic_energy(robot, motion.q, motion.qd) + nedyn.potential_energy(robot, motion.q)
+        drift.append(np.abs(energy - energy[0]).max() / max(1.0, np.abs(energy).max()))
+        assert np.abs(np.linalg.norm(motion.q[:, 3:7], axis=1) - 1).max() < 1e-14
+    if drift[1] > 1e-11:            # well above rounding (about 1e-13 over 40 steps): the order shows
+        assert 9 < drift[1] / drift[2] < 28, drift
 
 
 def test_simulate_a_batch_of_floating_states_as_one_by_one():
