@@ -274,6 +274,15 @@ class Robot:
             raise ValueError(f"gravity must be a finite 3-vector, got {g!r}")
         return dataclasses.replace(self, gravity=g)
 
+    def with_payload(self, mass: float, com=(0.0, 0.0, 0.0), inertia=None, frame: str | None = None) -> "Robot":
+        """The same robot carrying a rigid payload fixed to a named frame (default the end
+        effector): mass (kg), com (m) and inertia about it (kg m^2, None: a point mass)
+        in the frame's axes, combined with the body that carries the frame
+        (``nedyn.payload.with_payload``)."""
+        from .payload import with_payload
+
+        return with_payload(self, mass, com, inertia, frame)
+
     def without_friction(self) -> "Robot":
         """The same robot without viscous and Coulomb friction (motor inertia kept)."""
         return dataclasses.replace(self, viscous=np.zeros(self.n), coulomb=np.zeros((self.n, 2)))

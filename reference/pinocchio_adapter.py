@@ -147,3 +147,39 @@ class PinocchioInstance(Instance):
     def _coriolis_matrix(self, q, qd):
         C = self.pin.computeCoriolisMatrix(self.model, self.data, self._config(q), self._velocity(qd))
         return C[np.ix_(self._v, self._v)]
+
+    # frames: nedyn's frame names are URDF link names, Pinocchio's BODY frames
+
+    def frame_id(self, name: str):
+        """Pinocchio's id of its BODY frame called name (a URDF link), or None."""
+        body = self.pin.FrameType.BODY
+        return self.model.getFrameId(name, body) if self.model.existFrame(name, body) else None
+
+    def _frame_placement(self, q, qd, name: str) -> int:
+        frame = self.frame_id(name)
+        if frame is None:
+            raise Unsupported(f"Pinocchio's model of {self.robot.name!r} has no frame {name!r}")
+        velocity = self._velocity(qd)
+        self.pin.forwardKinematics(self.model, self.data, self._config(q), velocity, 0.0 * velocity)
+        self.pin.updateFramePlacements(self.model, self.data)
+        return frame
+
+    def frame_pose(self, q, name: str):
+        """The frame's world pose (4, 4), one state."""
+        frame = self._frame_placement(q, np.zeros(self.robot.nv), name)
+        return self.data.oMf[frame].homogeneous.copy()
+
+    def frame_jacobian(self, q, name: str, expressed: str = "world"):
+        """computeFrameJacobian (6, nv), nedyn's columns: LOCAL_WORLD_ALIGNED for
+        "world", LOCAL for "frame"."""
+        frame = self._frame_placement(q, np.zeros(self.robot.nv), name)
+        reference = self.pin.LOCAL_WORLD_ALIGNED if expressed == "world" else self.pin.LOCAL
+        return self.pin.computeFrameJacobian(self.model, self.data, self._config(q), frame, reference)[:, self._v]
+
+    def frame_acceleration_bias(self, q, qd, name: str):
+        """getFrameClassicalAcceleration in LOCAL_WORLD_ALIGNED at zero acceleration (6,):
+        Jdot qd. (getFrameJacobianTimeVariation(LOCAL_WORLD_ALIGNED) qd is not: it lacks
+        w x v, Pinocchio issue 2141.)"""
+        frame = self._frame_placement(q, qd, name)
+        return self.pin.getFrameClassicalAcceleration(self.model, self.data, frame,
+                                                      self.pin.LOCAL_WORLD_ALIGNED).vector.copy()
