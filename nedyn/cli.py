@@ -20,7 +20,7 @@ import numpy as np
 from .errors import ModelError
 from .info import format_info, format_models
 from .loading import load
-from .quantities import QUANTITIES, by_name
+from .quantities import EXPRESSED, FRAME_QUANTITIES, QUANTITIES, by_name
 
 PLUGINS = "nedyn.commands"
 _STATE_HELP = {"q": "joint positions, rad or m", "qd": "joint velocities (default 0)",
@@ -51,7 +51,7 @@ def _parser() -> tuple:
     ev.add_argument("model", metavar="MODEL", help="a built-in name or a path")
     ev.add_argument("quantity", metavar="QUANTITY",
                     help="; ".join(f"{q.name} ({q.call}): {q.description}"
-                                   for q in QUANTITIES.values()))
+                                   for q in [*QUANTITIES.values(), *FRAME_QUANTITIES.values()]))
     ev.add_argument("--pose", metavar="NAME", help="take q from the model's named pose")
     for name, what in _STATE_HELP.items():
         ev.add_argument(f"--{name}", metavar="X", nargs="+", help=f"{what}, n numbers")
@@ -62,6 +62,10 @@ def _parser() -> tuple:
                     help="for inverse_dynamics: the frame (a link) the wrench acts at and is expressed in "
                          "(default: the robot's end-effector frame)")
     ev.add_argument("--no-gravity", action="store_true", help="for inverse_dynamics: NE_0, without gravity")
+    ev.add_argument("--frame", metavar="FRAME",
+                    help="for the frame quantities (jacobian, ...): the frame, a link (default: the end effector)")
+    ev.add_argument("--expressed", choices=("world", "frame"),
+                    help="for jacobian, jacobian_dot and frame_velocity: world axes (default) or the frame's")
     sub.add_parser("models", help="list every model nedyn loads by name, with its joints and source")
     pl = sub.add_parser("plot", help="the lecture's figures of a rest-to-rest quintic motion (PNG files)")
     pl.add_argument("model", metavar="MODEL", help="a name or a path")
@@ -128,6 +132,17 @@ def _evaluate(robot, args) -> tuple:
         raise UsageError("--wrench, --wrench-frame and --no-gravity apply to the quantity 'inverse_dynamics' only")
     if args.wrench_frame and not args.wrench:
         raise UsageError("--wrench-frame needs --wrench")
+    framed = quantity.name in FRAME_QUANTITIES
+    if (args.frame or args.expressed) and not framed:
+        raise UsageError(f"--frame and --expressed apply to the frame quantities ({', '.join(FRAME_QUANTITIES)})")
+    if args.expressed and quantity.name not in EXPRESSED:
+        raise UsageError(f"--expressed applies to {', '.join(sorted(EXPRESSED))} only")
+    if framed:
+        options = {"frame": args.frame} | ({"expressed": args.expressed} if args.expressed else {})
+        try:
+            return quantity, quantity.function(robot, *state.values(), **options)
+        except ValueError as e:           # an unknown frame names the robot's frames; a singular J
+            raise UsageError(str(e)) from None
     if quantity.name == "inverse_dynamics":
         wrench = _numbers(args.wrench, 6, "wrench") if args.wrench else None
         return quantity, quantity.function(robot, *state.values(), gravity=not args.no_gravity, wrench=wrench,
@@ -156,13 +171,20 @@ def _writable_out(out: str) -> None:
         raise UsageError(f"--out {e}") from None
 
 
+#: the rows of a frame's velocity, Jacobian and Cartesian inertia
+TWIST = ("vx", "vy", "vz", "wx", "wy", "wz")
+
+
 def _print_result(robot, quantity, value: np.ndarray) -> None:
     print(f"{robot.name}: {quantity.description}")
-    width = max(len(s) for s in robot.joint_names)
+    rows, columns = robot.joint_names, robot.joint_names
+    if quantity.name in FRAME_QUANTITIES:
+        rows = ("x", "y", "z", "") if quantity.name == "frame_pose" else TWIST
+        columns = {"frame_pose": ("", "", "", "p"), "cartesian_inertia": TWIST}.get(quantity.name, robot.dof_names)
+    width = max(len(s) for s in rows)
     if value.ndim == 2:
-        print(" " * width + "".join(f"{s:>14}" for s in robot.joint_names))
-    rows = value if value.ndim == 2 else value[:, None]
-    for name, row in zip(robot.joint_names, rows):
+        print(" " * width + "".join(f"{s:>14}" for s in columns))
+    for name, row in zip(rows, value if value.ndim == 2 else value[:, None]):
         print(f"{name:<{width}}" + "".join(f"{x:14.7g}" for x in row))
 
 

@@ -18,7 +18,7 @@ import dataclasses
 from types import MappingProxyType
 from typing import Callable
 
-from . import dynamics, factorisation, simulation
+from . import dynamics, factorisation, frames, operational, simulation
 
 #: the state arrays a quantity can take, each shape (..., n): positions, velocities,
 #: accelerations and joint forces
@@ -76,11 +76,30 @@ _TABLE = (
 QUANTITIES = MappingProxyType({q.name: q for q in _TABLE})
 
 
+#: the kinematics of a named frame (``nedyn.frames``): each function also takes frame=NAME
+#: (default the end effector), and those with ``expressed`` expressed="world" or "frame".
+#: ``nedyn eval`` evaluates them; the harness compares the table above.
+FRAME_QUANTITIES = MappingProxyType({q.name: q for q in (
+    Quantity("jacobian", frames.jacobian, ("q",), "geometric Jacobian J(q) of a frame, rows (v, w), shape (6, nv)"),
+    Quantity("jacobian_dot", frames.jacobian_dot, ("q", "qd"), "the Jacobian's time derivative Jdot(q, qd)"),
+    Quantity("frame_pose", frames.frame_pose, ("q",), "the frame's pose in the world, 4 x 4"),
+    Quantity("frame_velocity", frames.frame_velocity, ("q", "qd"), "the frame's velocity J qd: (v, w)"),
+    Quantity("frame_acceleration_bias", frames.frame_acceleration_bias, ("q", "qd"),
+             "Jdot qd in world axes: the frame's classical acceleration at qdd = 0"),
+    Quantity("cartesian_inertia", operational.cartesian_inertia, ("q",),
+             "the Cartesian inertia (J M^-1 J^T)^-1, world axes, 6 x 6"),
+)})
+#: frame quantities that take expressed="world" | "frame"
+EXPRESSED = frozenset({"jacobian", "jacobian_dot", "frame_velocity"})
+
+
 def by_name(name: str) -> Quantity:
-    """The quantity called name, or by its nedyn function's name (``ne``, ``inertia``, ``accel``)."""
-    if name in QUANTITIES:
-        return QUANTITIES[name]
+    """The quantity called name (either table), or by its nedyn function's name (``ne``,
+    ``inertia``, ``accel``)."""
+    for table in (QUANTITIES, FRAME_QUANTITIES):
+        if name in table:
+            return table[name]
     for q in _TABLE:
         if q.function_name == name:
             return q
-    raise ValueError(f"unknown quantity {name!r} (quantities: {', '.join(QUANTITIES)})")
+    raise ValueError(f"unknown quantity {name!r} (quantities: {', '.join([*QUANTITIES, *FRAME_QUANTITIES])})")

@@ -268,3 +268,22 @@ def test_errors_name_the_frame_the_argument_and_the_value():
     ur5 = nedyn.load("ur5")
     with pytest.raises(ValueError, match="is fixed to the base: a payload there moves no joint"):
         ur5.with_payload(1.0, frame=ur5.base_link)
+
+
+def test_nedyn_eval_prints_a_frames_jacobian_and_refuses_a_wrong_frame(capsys):
+    from nedyn.cli import main
+
+    assert main(["eval", "puma560", "jacobian", "--pose", "qn", "--frame", "link6"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "puma560: geometric Jacobian J(q) of a frame, rows (v, w), shape (6, nv)"
+    assert lines[1].split() == ["q1", "q2", "q3", "q4", "q5", "q6"]
+    puma = nedyn.load("puma560")
+    printed = np.array([[float(x) for x in line.split()[1:]] for line in lines[2:8]])
+    assert [line.split()[0] for line in lines[2:8]] == ["vx", "vy", "vz", "wx", "wy", "wz"]
+    assert np.abs(printed - nedyn.jacobian(puma, puma.poses["qn"])).max() < 1e-6
+    assert main(["eval", "puma560", "jacobian", "--pose", "qn", "--frame", "tool0"]) == 2
+    assert "has no frame 'tool0' (frames: base, link1" in capsys.readouterr().err
+    assert main(["eval", "puma560", "gravity", "--pose", "qn", "--frame", "link6"]) == 2
+    assert "--frame and --expressed apply to the frame quantities" in capsys.readouterr().err
+    assert main(["eval", "puma560", "cartesian_inertia", "--pose", "qz"]) == 2
+    assert "J M^-1 J^T is singular at state 0 (rank 5 of 6" in capsys.readouterr().err
