@@ -20,7 +20,7 @@ import numpy as np
 from .errors import ModelError
 from .info import format_info, format_models
 from .loading import load
-from .quantities import EXPRESSED, FRAME_QUANTITIES, QUANTITIES, by_name
+from .quantities import EXPRESSED, FRAME_QUANTITIES, FRAMED, QUANTITIES, by_name
 
 PLUGINS = "nedyn.commands"
 _STATE_HELP = {"q": "joint positions, rad or m", "qd": "joint velocities (default 0)",
@@ -132,9 +132,9 @@ def _evaluate(robot, args) -> tuple:
         raise UsageError("--wrench, --wrench-frame and --no-gravity apply to the quantity 'inverse_dynamics' only")
     if args.wrench_frame and not args.wrench:
         raise UsageError("--wrench-frame needs --wrench")
-    framed = quantity.name in FRAME_QUANTITIES
+    framed = quantity.name in FRAMED
     if (args.frame or args.expressed) and not framed:
-        raise UsageError(f"--frame and --expressed apply to the frame quantities ({', '.join(FRAME_QUANTITIES)})")
+        raise UsageError(f"--frame and --expressed apply to the frame quantities ({', '.join(sorted(FRAMED))})")
     if args.expressed and quantity.name not in EXPRESSED:
         raise UsageError(f"--expressed applies to {', '.join(sorted(EXPRESSED))} only")
     if framed:
@@ -178,7 +178,7 @@ TWIST = ("vx", "vy", "vz", "wx", "wy", "wz")
 def _print_result(robot, quantity, value: np.ndarray) -> None:
     print(f"{robot.name}: {quantity.description}")
     rows, columns = robot.joint_names, robot.joint_names
-    if quantity.name in FRAME_QUANTITIES:
+    if quantity.name in FRAMED:
         rows = ("x", "y", "z", "") if quantity.name == "frame_pose" else TWIST
         columns = {"frame_pose": ("", "", "", "p"), "cartesian_inertia": TWIST}.get(quantity.name, robot.dof_names)
     width = max(len(s) for s in rows)

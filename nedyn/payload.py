@@ -113,6 +113,7 @@ def payload_capacity(robot: Robot, q, torque_limits, frame: str | None = None) -
     exceeded = (tau_g > high) | (tau_g < low)
     per_joint[exceeded] = np.nan
     any_exceeded = exceeded.any(axis=1)
-    joint = np.where(any_exceeded, np.argmax(exceeded, axis=1), np.argmin(np.where(exceeded, np.inf, per_joint), axis=1))
+    joint = np.where(any_exceeded, np.argmax(exceeded, axis=1),
+                     np.argmin(np.where(exceeded, np.inf, per_joint), axis=1))
     mass = np.where(any_exceeded, np.nan, per_joint[np.arange(len(q)), joint])
     return PayloadCapacity(mass.reshape(lead), joint.reshape(lead), per_joint.reshape(lead + (n,)))

@@ -34,6 +34,9 @@ class Quantity:
     inputs: tuple            # names from INPUTS, in the function's order
     description: str         # one line, for the CLI and the report
     matrix: bool = False     # (..., n, n) rather than (..., n)
+    #: what the entries of one state's value are: "dofs" (nv), "dof pairs" (nv, nv),
+    #: "twist" (6: linear, angular) or "twist by dofs" (6, nv)
+    entries: str = "dofs"
     #: the quantity whose inverse this is (forward dynamics inverts inverse dynamics): an
     #: answer is then judged by putting it back into that one (a backward error)
     inverse_of: str | None = None
@@ -64,32 +67,37 @@ _TABLE = (
              "complete inverse dynamics u = M qdd + c + g + F(qd)"),
     Quantity("gravity", dynamics.gravity, ("q",), "gravity term g(q)"),
     Quantity("coriolis", dynamics.coriolis, ("q", "qd"), "Coriolis and centrifugal term c(q, qd)"),
-    Quantity("mass_matrix", dynamics.inertia, ("q",), "inertia matrix M(q)", matrix=True),
+    Quantity("mass_matrix", dynamics.inertia, ("q",), "inertia matrix M(q)", matrix=True, entries="dof pairs"),
     Quantity("momentum", dynamics.momentum, ("q", "qd"), "generalised momentum p = M(q) qd"),
     Quantity("forward_dynamics", simulation.accel, ("q", "qd", "u"), "forward dynamics qdd = M^-1 (u - n(q, qd))",
              inverse_of="inverse_dynamics"),
     Quantity("coriolis_matrix", _christoffel, ("q", "qd"),
-             "the Christoffel Coriolis matrix C(q, qd), C qd = c (Kawasaki's formula)", matrix=True),
+             "the Christoffel Coriolis matrix C(q, qd), C qd = c (Kawasaki's formula)", matrix=True,
+             entries="dof pairs"),
+    Quantity("jacobian", frames.jacobian, ("q",),
+             "geometric Jacobian J(q) of a frame (default the end effector), rows (v, w), world axes",
+             entries="twist by dofs"),
+    Quantity("frame_acceleration_bias", frames.frame_acceleration_bias, ("q", "qd"),
+             "Jdot qd of a frame (default the end effector), world axes: its classical acceleration at qdd = 0",
+             entries="twist"),
 )
 
 #: name -> Quantity, in the order above
 QUANTITIES = MappingProxyType({q.name: q for q in _TABLE})
 
 
-#: the kinematics of a named frame (``nedyn.frames``): each function also takes frame=NAME
-#: (default the end effector), and those with ``expressed`` expressed="world" or "frame".
-#: ``nedyn eval`` evaluates them; the harness compares the table above.
+#: the rest of a named frame's kinematics (``nedyn.frames``, ``nedyn.operational``), for
+#: ``nedyn eval``; the harness compares the table above
 FRAME_QUANTITIES = MappingProxyType({q.name: q for q in (
-    Quantity("jacobian", frames.jacobian, ("q",), "geometric Jacobian J(q) of a frame, rows (v, w), shape (6, nv)"),
     Quantity("jacobian_dot", frames.jacobian_dot, ("q", "qd"), "the Jacobian's time derivative Jdot(q, qd)"),
     Quantity("frame_pose", frames.frame_pose, ("q",), "the frame's pose in the world, 4 x 4"),
     Quantity("frame_velocity", frames.frame_velocity, ("q", "qd"), "the frame's velocity J qd: (v, w)"),
-    Quantity("frame_acceleration_bias", frames.frame_acceleration_bias, ("q", "qd"),
-             "Jdot qd in world axes: the frame's classical acceleration at qdd = 0"),
     Quantity("cartesian_inertia", operational.cartesian_inertia, ("q",),
              "the Cartesian inertia (J M^-1 J^T)^-1, world axes, 6 x 6"),
 )})
-#: frame quantities that take expressed="world" | "frame"
+#: the quantities that take frame=NAME (default the end effector)
+FRAMED = frozenset({"jacobian", "frame_acceleration_bias", *FRAME_QUANTITIES})
+#: those that also take expressed="world" | "frame"
 EXPRESSED = frozenset({"jacobian", "jacobian_dot", "frame_velocity"})
 
 

@@ -29,6 +29,10 @@ import numpy as np
 from nedyn import states as state_arrays
 from nedyn.quantities import QUANTITIES
 
+#: the quantities of a frame's kinematics (the end effector's), and the joint-space dynamics
+FRAME_KINEMATICS = frozenset({"jacobian", "frame_acceleration_bias"})
+DYNAMICS_QUANTITIES = frozenset(QUANTITIES) - FRAME_KINEMATICS
+
 #: what a loading mode can witness independently of nedyn: its reading of the file
 #: ("parsing": the engine read the file itself) and its algorithms ("dynamics")
 PARSING, DYNAMICS = "parsing", "dynamics"
@@ -205,6 +209,16 @@ class Instance:
         """The Christoffel Coriolis matrix C(q, qd), C qd = c, shape (..., n, n)."""
         return self._batched("coriolis_matrix", q=q, qd=qd)
 
+    def jacobian(self, q):
+        """The end-effector frame's geometric Jacobian (``robot.ee_frame``), rows (v, w),
+        world axes, shape (..., 6, nv)."""
+        return self._batched("jacobian", q=q)
+
+    def frame_acceleration_bias(self, q, qd):
+        """Jdot qd of the end-effector frame, world axes (its classical acceleration at
+        qdd = 0), shape (..., 6)."""
+        return self._batched("frame_acceleration_bias", q=q, qd=qd)
+
     def _batched(self, quantity: str, method: str | None = None, **arrays):
         """Check the quantity is answered, broadcast the arrays and ask state by state."""
         if quantity not in self.engine.quantities:
@@ -218,6 +232,9 @@ class Instance:
         """Why the engine does not answer quantity (adapters say more where they can)."""
         if quantity == "coriolis_matrix":
             return f"{self.engine.name} has no Christoffel Coriolis matrix"
+        if quantity in FRAME_KINEMATICS:
+            return (f"the {self.engine.name} adapter answers the joint-space dynamics only, no frame kinematics "
+                    "(Jacobian, Jdot qd)")
         return f"{self.engine.name} has no {quantity.replace('_', ' ')}"
 
     # defaults derived from other answers of the same engine

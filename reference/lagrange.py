@@ -63,9 +63,8 @@ import tomllib
 import numpy as np
 
 from nedyn.dh import DHTable
-from nedyn.quantities import QUANTITIES
 
-from .base import DYNAMICS, PARSING, Engine, Instance, Unsupported
+from .base import DYNAMICS, DYNAMICS_QUANTITIES, PARSING, Engine, Instance, Unsupported
 from .dh_text import dh_rows, has_dh_table
 
 #: the complex step: Im f(x + i H dx) / H is f'(x) dx to rounding
@@ -367,7 +366,7 @@ class LagrangeEngine(Engine):
     requires = ()
     modes = ("native", "canonical")
     witnesses = {"native": frozenset({PARSING, DYNAMICS}), "canonical": frozenset({DYNAMICS})}
-    quantities = frozenset(QUANTITIES)          # every one
+    quantities = DYNAMICS_QUANTITIES            # the joint-space dynamics: no frame kinematics
     budget = 1e-12
     budget_reason = ("double precision along another route (kinetic and potential energy, Jacobians, "
                      "complex-step Christoffel symbols, instead of the Newton-Euler recursion): measured "

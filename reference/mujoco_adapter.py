@@ -85,9 +85,12 @@ class MujocoEngine(Engine):
     preload = ("mujoco",)
     requires = ("mujoco",)
     quantities = frozenset({"inverse_dynamics", "gravity", "coriolis", "mass_matrix", "momentum",
-                            "forward_dynamics",
-                            "coriolis_matrix"})
-    derived = {"coriolis_matrix": "Kawasaki's formula over the engine's bias forces (it exposes no Coriolis matrix)"}
+                            "forward_dynamics", "coriolis_matrix", "jacobian", "frame_acceleration_bias"})
+    derived = {"coriolis_matrix": "Kawasaki's formula over the engine's bias forces (it exposes no Coriolis matrix)",
+               "jacobian": "mj_jac at the end-effector frame's origin on its link's body (a link fused into its "
+                           "parent: at nedyn's offset on the parent)",
+               "frame_acceleration_bias": "mj_jacDot qvel + mj_jac qacc at the frame's origin, qacc nedyn's zero "
+                                          "acceleration in MuJoCo's coordinates"}
     budget = 1e-12
     budget_reason = "double precision and the same recursive algorithms (RNE, CRB)"
     compared_with = "without_friction"
@@ -365,6 +368,56 @@ class MujocoInstance(Instance):
         if R is not None:               # dv/dt = R^T a_world - w x v
             qdd[:3] -= np.cross(qd[3:6], qd[:3])
         return qdd
+
+    # -- the end-effector frame: mj_jac and mj_jacDot at its origin, on the body carrying it
+
+    def _frame_point(self) -> tuple:
+        """(MuJoCo body id, world position) of the end-effector frame's origin after
+        mj_forward: on the body of its link (a link fused into its parent sits on the
+        parent at nedyn's offset, T_body_frame; the record's note says so)."""
+        body, T_body_frame = self.robot.frames[self.robot.ee_frame]
+        name = _root_body(self.robot) if body < 0 else body_names(self.robot)[body]
+        index = self.model.body(name).id
+        point = self.data.xpos[index] + self.data.xmat[index].reshape(3, 3) @ T_body_frame[:3, 3]
+        return index, point
+
+    def _frame_jacobian(self, R, jacobian=None):
+        """MuJoCo's world Jacobian (6, model.nv) of the frame's origin (mj_jac, or mj_jacDot)."""
+        index, point = self._frame_point()
+        linear, angular = np.zeros((3, self.model.nv)), np.zeros((3, self.model.nv))
+        (jacobian or self.mj.mj_jac)(self.model, self.data, linear, angular, point, index)
+        return np.vstack([linear, angular])
+
+    def _in_nedyn_columns(self, R, J):
+        """J (6, model.nv) on MuJoCo's qvel as nedyn's columns: J T, T = diag(R, 1, 1)."""
+        J = J[:, self._dof]
+        if R is not None:
+            J[:, :3] = J[:, :3] @ R
+        return J
+
+    def _to_world(self, x):
+        """Rows in MuJoCo's world, which is the robot's base frame (gravity is set there),
+        in nedyn's world axes."""
+        if self.robot.floating:
+            return x
+        return np.kron(np.eye(2), np.asarray(self.robot.base)[:3, :3]) @ x
+
+    def _jacobian(self, q):
+        R = self._set(q)
+        self._run(self.mj.mj_forward)
+        return self._to_world(self._in_nedyn_columns(R, self._frame_jacobian(R)))
+
+    def _frame_acceleration_bias(self, q, qd):
+        """J qacc + Jdot qvel in MuJoCo's coordinates at nedyn's zero acceleration: qacc is
+        zero but for a floating root's linear part, d/dt (R v) = R (w x v)."""
+        R = self._set(q, qd)
+        self._run(self.mj.mj_forward)
+        bias = self._frame_jacobian(R, self.mj.mj_jacDot) @ self.data.qvel
+        if R is not None:
+            qacc = np.zeros(self.model.nv)
+            qacc[self._dof[:3]] = R @ np.cross(qd[3:6], qd[:3])
+            bias += self._frame_jacobian(R) @ qacc
+        return self._to_world(bias)
 
     def rk4(self, q0, qd0, u, timestep: float, steps: int) -> tuple:
         """MuJoCo's own RK4 integrator from (q0, qd0) under constant joint forces u:

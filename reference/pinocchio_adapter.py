@@ -90,6 +90,10 @@ def _canonical_model(pin, robot):
             raise Unsupported(f"Pinocchio rejects the body of joint {name!r} of {robot.name}: {e}") from None
         model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
         ids.append(jid)
+    for name, (body, T_body_frame) in robot.frames.items():     # nedyn's frames, as BODY frames
+        parent = root if body < 0 else ids[body]
+        placement = pin.SE3(np.array(T_body_frame[:3, :3]), np.array(T_body_frame[:3, 3]))
+        model.addFrame(pin.Frame(name, parent, placement, pin.FrameType.BODY))
     model.armature = np.concatenate([np.zeros(robot.nv - robot.n), robot.reflected_motor_inertia])
     return model
 
@@ -107,6 +111,10 @@ class PinocchioInstance(Instance):
         self._v = np.array(list(range(self._base)) + [j.idx_v for j in joints])
         self._q = [(j.idx_q, j.nq) for j in joints]
         self._offset = np.asarray(robot.joint_offset) if mode == "canonical" else np.zeros(robot.n)
+        # Pinocchio's world is the robot's base frame (gravity is set there): its frame
+        # answers are turned into nedyn's world axes
+        R_base = np.eye(3) if robot.floating else np.asarray(robot.base)[:3, :3]
+        self._to_world = np.kron(np.eye(2), R_base)
 
     def _config(self, q):
         qp = np.zeros(self.model.nq)
@@ -174,9 +182,16 @@ class PinocchioInstance(Instance):
         "world", LOCAL for "frame"."""
         frame = self._frame_placement(q, np.zeros(self.robot.nv), name)
         reference = self.pin.LOCAL_WORLD_ALIGNED if expressed == "world" else self.pin.LOCAL
-        return self.pin.computeFrameJacobian(self.model, self.data, self._config(q), frame, reference)[:, self._v]
+        J = self.pin.computeFrameJacobian(self.model, self.data, self._config(q), frame, reference)
+        return np.asarray(J).reshape(6, self.model.nv)[:, self._v]           # (6,) when nv = 1
 
-    def frame_acceleration_bias(self, q, qd, name: str):
+    def _jacobian(self, q):
+        return self._to_world @ self.frame_jacobian(q, self.robot.ee_frame)
+
+    def _frame_acceleration_bias(self, q, qd):
+        return self._to_world @ self.frame_classical_acceleration(q, qd, self.robot.ee_frame)
+
+    def frame_classical_acceleration(self, q, qd, name: str):
         """getFrameClassicalAcceleration in LOCAL_WORLD_ALIGNED at zero acceleration (6,):
         Jdot qd. (getFrameJacobianTimeVariation(LOCAL_WORLD_ALIGNED) qd is not: it lacks
         w x v, Pinocchio issue 2141.)"""

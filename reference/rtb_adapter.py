@@ -26,7 +26,7 @@ import numpy as np
 
 from nedyn.quantities import QUANTITIES
 
-from .base import DYNAMICS, PARSING, Ablation, Engine, Instance, Unsupported
+from .base import DYNAMICS, DYNAMICS_QUANTITIES, PARSING, Ablation, Engine, Instance, Unsupported
 from .dh_text import dh_rows, has_dh_table
 
 
@@ -101,6 +101,8 @@ class RtbPythonEngine(RtbEngine):
 
     name = "rtb_python"
     budget_reason = "double precision and the same recursion (Corke's rne_python) on the same numbers"
+    # jacob0 and jacob0_dot have one path in the toolbox: the rtb engine answers them, once
+    quantities = DYNAMICS_QUANTITIES
 
     def __init__(self, python: bool = True):
         super().__init__(python=True)
@@ -135,6 +137,14 @@ class RtbInstance(Instance):
 
     def _coriolis_matrix(self, q, qd):
         return np.asarray(self.model.coriolis(q, qd), dtype=float)
+
+    def _jacobian(self, q):
+        """jacob0: the last link's frame (nedyn's end effector of a DH robot), base and world axes."""
+        return np.asarray(self.model.jacob0(q), dtype=float).reshape(6, self.robot.n)
+
+    def _frame_acceleration_bias(self, q, qd):
+        J_dot = np.asarray(self.model.jacob0_dot(q, qd), dtype=float).reshape(6, self.robot.n)
+        return J_dot @ np.asarray(qd, dtype=float)
 
 
 class RtbPythonInstance(RtbInstance):

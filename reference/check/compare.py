@@ -17,7 +17,10 @@ from ..base import Unsupported
 UNDEFINED = "undefined"
 # nedyn's own identities, checked without an engine (engine "nedyn", mode "identity")
 IDENTITY_ENGINE, IDENTITY_MODE = "nedyn", "identity"
-SELF_CHECKS = ("S_qd_equals_c", "Mdot_minus_2S_skew")
+SELF_CHECKS = ("S_qd_equals_c", "Mdot_minus_2S_skew", "JT_w_equals_ne_wrench", "J_qd_equals_pose_rate",
+               "Jdot_equals_J_rate")
+#: the complex step of the frame identities
+_STEP = 1e-20
 # both are rounding of double-precision sums, as for the double-precision engines
 IDENTITY_BUDGET = 1e-12
 
@@ -80,15 +83,44 @@ class Deviation:
         return float((np.abs(self.diff[a] - other.diff[b]).max(axis=1) / scale).max())
 
 
-def _not_finite(record: "Record", who: str, values, s, joint_names) -> "Record":
+#: the names of a twist's components (a frame's velocity, a Jacobian's rows)
+TWIST = ("vx", "vy", "vz", "wx", "wy", "wz")
+
+
+def entry_name(flat: int, names, entries: str) -> str:
+    """The name of entry flat of one state's value, its entries being ``Quantity.entries``
+    over the coordinates names: "q2", "q2, q3", "vz" or "vz, q2"."""
+    n = len(names)
+    if entries == "dofs":
+        return names[flat]
+    if entries == "dof pairs":
+        return f"{names[flat // n]}, {names[flat % n]}"
+    if entries == "twist":
+        return TWIST[flat]
+    return f"{TWIST[flat // n]}, {names[flat % n]}"         # "twist by dofs"
+
+
+def by_dof(scaled: np.ndarray, n: int, entries: str):
+    """Each coordinate's worst scaled error (its row and column for a matrix), or None when
+    the entries are not per coordinate (a twist)."""
+    if entries == "dofs":
+        return scaled
+    if entries == "dof pairs":
+        square = scaled.reshape(n, n)
+        return np.maximum(square.max(axis=0), square.max(axis=1))
+    if entries == "twist by dofs":
+        return scaled.reshape(6, n).max(axis=0)
+    return None
+
+
+def _not_finite(record: "Record", who: str, values, s, joint_names, entries: str = "dofs") -> "Record":
     """The record of a comparison in which nedyn's answer (who = "nedyn") or the engine's
     (who = "engine") is not finite: never an agreement, and nothing to diagnose."""
     finite = np.isfinite(np.asarray(values).reshape(len(s.labels), -1))
     bad = np.flatnonzero(~finite.all(axis=1))
     states = [s.labels[k] for k in bad]
-    n = len(joint_names)
     column = int(np.flatnonzero(~finite[bad[0]])[0])
-    joint = joint_names[column] if finite.shape[1] == n else f"{joint_names[column // n]}, {joint_names[column % n]}"
+    joint = entry_name(column, joint_names, entries)
     side = "nedyn's" if who == "nedyn" else f"{record.engine}'s"
     return dataclasses.replace(record, max_rel_err=float("nan"), max_abs_err=float("nan"), worst_state=states[0],
                                worst_joint=joint,
@@ -97,23 +129,20 @@ def _not_finite(record: "Record", who: str, values, s, joint_names) -> "Record":
                                evidence={"not finite": who, "explains": "engine" if who == "engine" else "nedyn"})
 
 
-def errors(answer: np.ndarray, reference: np.ndarray, s, joint_names) -> dict:
+def errors(answer: np.ndarray, reference: np.ndarray, s, joint_names, entries: str = "dofs") -> dict:
     """Worst absolute and scaled errors |answer - reference| / max(1, |reference|) over the
-    states s, and where they occur."""
+    states s, and where they occur (entries: ``Quantity.entries``)."""
     diff = np.abs(answer - reference).reshape(len(s.labels), -1)
     scale = np.maximum(1.0, np.abs(reference).reshape(len(s.labels), -1).max(axis=1))
     rel = diff.max(axis=1) / scale
     k = int(np.argmax(rel))
     flat = int(np.argmax(diff[k]))
-    n = len(joint_names)
-    joint = joint_names[flat] if diff.shape[1] == n else f"{joint_names[flat // n]}, {joint_names[flat % n]}"
-    by_joint = (diff / scale[:, None]).max(axis=0)
-    if diff.shape[1] != n:                     # a matrix: a joint's worst entry in its row or column
-        square = by_joint.reshape(n, n)
-        by_joint = np.maximum(square.max(axis=0), square.max(axis=1))
+    joint = entry_name(flat, joint_names, entries)
+    by_joint = by_dof((diff / scale[:, None]).max(axis=0), len(joint_names), entries)
     return {"max_abs_err": float(diff.max()), "max_rel_err": float(rel.max()),
             "worst_state": s.labels[k], "worst_joint": joint,
-            "error_by_joint": [float(x) for x in by_joint], "error_by_state": [float(x) for x in rel],
+            "error_by_joint": None if by_joint is None else [float(x) for x in by_joint],
+            "error_by_state": [float(x) for x in rel],
             "deviation": Deviation(tuple(s.labels), (answer - reference).reshape(len(s.labels), -1), scale)}
 
 
@@ -177,10 +206,11 @@ def compare(instance, quantity: str, s, model: str) -> Record:
                 found = dataclasses.replace(found, evidence={**(found.evidence or {}), "derived witness": how})
             return found
         ours = QUANTITIES[quantity].evaluate(instance.compared_robot, **s._asdict())
+        entries = QUANTITIES[quantity].entries
         for who, values in (("nedyn", ours), ("engine", theirs)):   # nedyn's first: no witness vouches for it
             if not np.all(np.isfinite(values)):
-                return _not_finite(record, who, values, s, names)
-        found = errors(theirs, ours, s, names)
+                return _not_finite(record, who, values, s, names, entries)
+        found = errors(theirs, ours, s, names, entries)
         return dataclasses.replace(record, evidence={"derived witness": how} if how else None, **found)
 
 
@@ -191,21 +221,48 @@ def self_checks(robot, s, model: str) -> list:
 
 
 def _self_checks(robot, s, model: str) -> list:
+    """The factorisation identities, and the end-effector frame's: J^T w against the NE
+    routine's wrench; with a fixed base, J qd against the pose's rate and Jdot against J's
+    (complex steps along qd: a floating base's velocity is not the rate of q)."""
     S = nedyn.coriolis_matrix(robot, s.q, s.qd)
     c = nedyn.coriolis(robot, s.q, s.qd)
     Mdot = nedyn.inertia_derivative(robot, s.q, s.qd)
     K = Mdot - 2 * S
-    out = []
-    for quantity, ours, zero_or_ref in (("S_qd_equals_c", np.einsum("...ij,...j->...i", S, s.qd), c),
-                                        ("Mdot_minus_2S_skew", K + np.swapaxes(K, -1, -2), np.zeros_like(K))):
+    checks = [("S_qd_equals_c", np.einsum("...ij,...j->...i", S, s.qd), c, "dofs"),
+              ("Mdot_minus_2S_skew", K + np.swapaxes(K, -1, -2), np.zeros_like(K), "dof pairs")]
+    checks += _frame_checks(robot, s)
+    out = [Record(model, IDENTITY_ENGINE, IDENTITY_MODE, quantity, status="unsupported", budget=IDENTITY_BUDGET,
+                  compared_with="robot", cause="a floating base's velocity is not the rate of its coordinates: no "
+                                               "complex step along it")
+           for quantity in SELF_CHECKS if quantity not in [c[0] for c in checks]]
+    for quantity, ours, zero_or_ref, entries in checks:
         record = Record(model, IDENTITY_ENGINE, IDENTITY_MODE, quantity, budget=IDENTITY_BUDGET,
                         compared_with="robot")
         if not (np.all(np.isfinite(ours)) and np.all(np.isfinite(zero_or_ref))):
-            out.append(_not_finite(record, "nedyn", ours + zero_or_ref, s, robot.dof_names))
+            out.append(_not_finite(record, "nedyn", ours + zero_or_ref, s, robot.dof_names, entries))
             continue
-        found = errors(ours, zero_or_ref, s, robot.dof_names)
+        found = errors(ours, zero_or_ref, s, robot.dof_names, entries)
         if quantity == "Mdot_minus_2S_skew":   # relative to the size of Mdot
             scale = np.maximum(1.0, np.abs(Mdot).reshape(len(s.labels), -1).max(axis=1))
             found["max_rel_err"] = float((np.abs(ours).reshape(len(s.labels), -1).max(axis=1) / scale).max())
         out.append(dataclasses.replace(record, **found))
     return out
+
+
+def _frame_checks(robot, s) -> list:
+    """(name, nedyn's value, the other way's, entries) of the end-effector frame's identities."""
+    w = np.random.default_rng(0).normal(size=(len(s.labels), 6))        # a wrench per state, frame axes
+    J_frame = nedyn.jacobian(robot, s.q, expressed="frame")
+    # ne(..., wrench=w) against ne(...) + J^T w: errors relative to u, as each NE pass rounds
+    checks = [("JT_w_equals_ne_wrench", nedyn.ne(robot, s.q, s.qd, s.qdd, wrench=w),
+               nedyn.ne(robot, s.q, s.qd, s.qdd) + np.einsum("bji,bj->bi", J_frame, w), "dofs")]
+    if robot.floating:
+        return checks
+    step = s.q + 1j * _STEP * s.qd
+    T, T_rate = nedyn.frame_pose(robot, s.q), nedyn.frame_pose(robot, step).imag / _STEP
+    W = T_rate[:, :3, :3] @ np.swapaxes(T[:, :3, :3], -1, -2)                   # [w]x = R_dot R^T
+    rate = np.concatenate([T_rate[:, :3, 3], np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], -1)], -1)
+    checks.append(("J_qd_equals_pose_rate", nedyn.frame_velocity(robot, s.q, s.qd), rate, "twist"))
+    checks.append(("Jdot_equals_J_rate", nedyn.jacobian_dot(robot, s.q, s.qd),
+                   nedyn.jacobian(robot, step).imag / _STEP, "twist by dofs"))
+    return checks

@@ -58,7 +58,7 @@ def check_against_pinocchio(robot, label):
                     "J frame": (nedyn.jacobian(robot, q[k], frame, "frame"),
                                 pin.frame_jacobian(q[k], frame, "frame")),
                     "Jdot qd": (nedyn.frame_acceleration_bias(robot, q[k], qd[k], frame),
-                                pin.frame_acceleration_bias(q[k], qd[k], frame)),
+                                pin.frame_classical_acceleration(q[k], qd[k], frame)),
                 }
                 for key, (ours, theirs) in pairs.items():
                     worst[key] = max(worst.get(key, 0.0), scaled_error(ours, theirs))
@@ -123,3 +123,21 @@ def test_the_toolbox_payload_and_payload_capacity_on_the_puma_560():
             assert scaled_error(nedyn.gravity(robot.with_payload(3.0, (0.0, 0.01, 0.05)), x),
                                 model.gravload(x)) < ROUNDING
         model.payload(0)
+
+
+@pytest.mark.parametrize("engine,mode", [("pinocchio", "native"), ("pinocchio", "canonical"), ("mujoco", "native"),
+                                         ("mujoco", "canonical")])
+def test_frame_answers_are_turned_from_the_base_frame_into_world_axes(engine, mode):
+    """The engines' world is the robot's base frame (gravity is given there): with the base
+    mounted tilted, their Jacobian and Jdot qd are nedyn's only once rotated by the base.
+    (MuJoCo's adapter missed it: planar2r, whose base turns the DH plane vertical, was off
+    by 1.0.)"""
+    T = np.eye(4)
+    T[:3, :3] = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])      # Rx(90 deg)
+    T[:3, 3] = (0.3, -0.2, 0.5)
+    robot = nedyn.load("ur5").with_base(T)
+    q, qd = states(robot, 3, seed=5)
+    with reference.engine(engine).load(robot, mode) as instance:
+        assert scaled_error(instance.jacobian(q), nedyn.jacobian(robot, q)) < ROUNDING
+        assert scaled_error(instance.frame_acceleration_bias(q, qd), nedyn.frame_acceleration_bias(robot, q, qd)) \
+            < ROUNDING

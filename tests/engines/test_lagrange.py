@@ -15,6 +15,7 @@ from hypothesis import given, note
 import findings
 import nedyn
 import reference
+from reference.base import DYNAMICS_QUANTITIES
 from nedyn.quantities import QUANTITIES
 from reference.check.compare import compare
 from reference.check.sampling import States, sample
@@ -46,7 +47,8 @@ def assert_agrees(robot, mode, states, label):
     error in nedyn's equations of motion); returns quantity -> error."""
     with ENGINE.load(robot, mode) as instance:
         assert instance.compared_robot.viscous.max() == 0 == np.abs(instance.compared_robot.coulomb).max()
-        records = [compare(instance, quantity, states, label) for quantity in QUANTITIES]
+        records = [compare(instance, quantity, states, label) for quantity in QUANTITIES
+                   if quantity in ENGINE.quantities]         # the joint-space dynamics: no frames
     errors = {}
     for r in records:
         if r.status == "unsupported":      # only where M(q) is singular: a massless moving body
@@ -138,7 +140,7 @@ def test_every_state_is_computed_once():
     robot = nedyn.load("puma560")
     s = sample(robot, 4, 0)
     with ENGINE.load(robot, "native") as instance:
-        for quantity in QUANTITIES:
+        for quantity in ENGINE.quantities:
             instance.answer(quantity, s)
         distinct_q = len({q.tobytes() for q in s.q})
         distinct = len({q.tobytes() + qd.tobytes() for q, qd in zip(s.q, s.qd)})
@@ -190,7 +192,7 @@ def _forbidden(*args, **kwargs):
 def _answers(robot, mode):
     s = sample(robot, 2, 0)
     with ENGINE.load(robot, mode) as instance:
-        return {quantity: instance.answer(quantity, s) for quantity in QUANTITIES}, s
+        return {quantity: instance.answer(quantity, s) for quantity in ENGINE.quantities}, s
 
 
 @pytest.mark.parametrize("model,mode", [("puma560", "native"), ("stanford", "native"), ("tree", "canonical")])
@@ -226,7 +228,7 @@ def test_answers_come_out_with_nedyns_newton_euler_code_disabled(monkeypatch, tm
     # the Robot's own fields and variants (robot.without_friction()), and the input checks of
     # reference.base (nedyn.states.broadcast): nothing else of nedyn runs
     assert nedyn_files <= {"robot.py", "states.py"}, nedyn_files
-    for quantity in QUANTITIES:
+    for quantity in ENGINE.quantities:
         np.testing.assert_array_equal(answers[quantity], expected[quantity])
 
 
@@ -283,7 +285,7 @@ def test_declarations():
     assert reference.engine_class("lagrange") is type(ENGINE)
     assert ENGINE.name == "lagrange" and ENGINE.package is None and ENGINE.requires == ()
     assert ENGINE.version == "nedyn's Euler-Lagrange witness" and ENGINE.import_problem() is None
-    assert ENGINE.quantities == frozenset(QUANTITIES) and ENGINE.derived == {}
+    assert ENGINE.quantities == DYNAMICS_QUANTITIES and ENGINE.derived == {}
     assert ENGINE.compared_with == "without_friction" and ENGINE.budget_reason
     assert ENGINE.witnesses == {"native": frozenset({reference.base.PARSING, reference.base.DYNAMICS}),
                                 "canonical": frozenset({reference.base.DYNAMICS})}

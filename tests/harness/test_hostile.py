@@ -13,6 +13,7 @@ import time
 import pytest
 
 import fault_engines
+import reference
 from nedyn.cli import main
 from robot_texts import BRANCHY
 
@@ -87,7 +88,7 @@ def test_a_baseline_says_what_matched_what_is_new_what_vanished_and_what_changed
     doc = json.loads(baseline.read_text())
     assert doc["models"]["branchy"]["sha256"] and doc["versions"]["pinocchio"]
     status, out, _ = check(capsys, str(model), *FAST, "--baseline", str(baseline))
-    assert status == 0 and "baseline: 16 records matched, 0 new, 0 vanished" in out
+    assert status == 0 and "baseline: 23 records matched, 0 new, 0 vanished" in out
     # a record that vanished, a version that changed, a model file that changed
     doc["records"]["branchy/pinocchio/native/lost_quantity"] = {"status": "agree", "max_rel_err": 0.0, "budget": 1e-12}
     doc["versions"]["pinocchio"] = "0.0.1"
@@ -95,13 +96,13 @@ def test_a_baseline_says_what_matched_what_is_new_what_vanished_and_what_changed
     model.write_text(BRANCHY.replace("<robot", "<!-- edited -->\n<robot"))
     status, out, _ = check(capsys, str(model), *FAST, "--baseline", str(baseline))
     assert status == 1
-    assert "16 records matched, 0 new, 1 vanished" in out
+    assert "23 records matched, 0 new, 1 vanished" in out
     assert "regressed: branchy/pinocchio/native/lost_quantity: vanished (it was agree in the baseline)" in out
     assert "baseline: pinocchio 0.0.1 -> " in out
     assert f"baseline: model branchy changed since the baseline (file {model}, sha256 " in out
     # a baseline made from other models matches nothing: that is no pass
     status, out, _ = check(capsys, "planar2r", *FAST, "--baseline", str(baseline))
-    assert status == 1 and "0 records matched, 16 new" in out and "1 baseline models not checked" in out
+    assert status == 1 and "0 records matched, 23 new" in out and "1 baseline models not checked" in out
     assert "regressed: the baseline matches no record of this run" in out
 
 
@@ -274,7 +275,9 @@ def test_engines_read_what_nedyn_tolerates_before_the_declaration_and_after_the_
                               "pinocchio,mujoco,pybullet", "--mode", "native", "--samples", "2", "--json", str(out))
     assert status == 0 and "engine faults" not in stdout, stdout
     doc = json.loads(out.read_text())
-    assert {r["status"] for r in doc["records"] if r["engine"] in ("mujoco", "pybullet")} <= {"agree", "engine-outlier"}
+    answered = [r for r in doc["records"] if r["engine"] in ("mujoco", "pybullet")
+                and r["quantity"] in reference.engine(r["engine"]).quantities]
+    assert answered and {r["status"] for r in answered} <= {"agree", "engine-outlier"}
     assert all(any("read without" in m for m in model["lint"]) for model in doc["models"].values())
 
 

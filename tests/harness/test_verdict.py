@@ -100,7 +100,7 @@ def test_the_witness_count_leaves_out_what_the_model_does_not_define():
     thin = [dataclasses.replace(record("pinocchio", "native"), model="hand", quantity="mass_matrix")]
     results = [ModelResult("arm", answered + [undefined], [], {}), ModelResult("hand", thin, [], {})]
     lines = witness_lines(results)
-    # arm: gravity by two engines, five quantities by none, forward dynamics undefined; hand: mass_matrix by one
-    assert lines[0].endswith("; 12 of 13 model x quantity cells rest on fewer than two")
+    # arm: gravity by two engines, seven quantities by none, forward dynamics undefined; hand: mass_matrix by one
+    assert lines[0].endswith("; 16 of 17 model x quantity cells rest on fewer than two")
     assert "    arm inverse_dynamics: none" in lines and "    arm gravity: mujoco, pinocchio" not in lines
     assert lines[-1] == "    undefined, so not counted (M(q) singular at every sampled state): arm forward_dynamics"

@@ -275,7 +275,8 @@ def test_nedyn_eval_prints_a_frames_jacobian_and_refuses_a_wrong_frame(capsys):
 
     assert main(["eval", "puma560", "jacobian", "--pose", "qn", "--frame", "link6"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0] == "puma560: geometric Jacobian J(q) of a frame, rows (v, w), shape (6, nv)"
+    assert lines[0] == ("puma560: geometric Jacobian J(q) of a frame (default the end effector), rows (v, w), "
+                        "world axes")
     assert lines[1].split() == ["q1", "q2", "q3", "q4", "q5", "q6"]
     puma = nedyn.load("puma560")
     printed = np.array([[float(x) for x in line.split()[1:]] for line in lines[2:8]])
