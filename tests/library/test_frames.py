@@ -166,7 +166,9 @@ def test_the_cartesian_inertia_is_symmetric_positive_definite_where_j_has_full_r
         Lambda = nedyn.cartesian_inertia(robot, q)
         assert scaled_error(Lambda, np.swapaxes(Lambda, -1, -2)) < ROUNDING
         assert np.linalg.eigvalsh(Lambda)[:, 0].min() > 0
-        assert scaled_error(Lambda @ A, np.broadcast_to(np.eye(6), A.shape)) < 1e-9
+        # the inverse of A, to the rounding A itself carries: cond(A) times a few ulps
+        residual = np.abs(Lambda @ A - np.eye(6)).max(axis=(-2, -1))
+        assert np.all(residual < 1e-13 * values[:, -1] / values[:, 0]), residual
     elif (values[:, 0] < 1e-13 * values[:, -1]).any():         # clearly singular: refused, or the pseudo-inverse
         with pytest.raises(ValueError, match="J M\\^-1 J\\^T is singular at state"):
             nedyn.cartesian_inertia(robot, q)
