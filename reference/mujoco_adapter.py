@@ -35,6 +35,12 @@ Traps handled (each with a test in tests/engines/test_engine_traps.py that fails
   input and answer both ways (T = diag(R, 1, 1): v_mujoco = T v, u = T^T qfrc,
   M = T^T M_mujoco T). MuJoCo's C by Kawasaki's formula is Unsupported there.
 
+- The end effector's Jacobian and Jdot qd: mj_jac, and mj_jacDot qvel + mj_jac qacc
+  (qacc: nedyn's zero acceleration in MuJoCo's coordinates), at the frame's origin on its
+  link's body; a link fused into its parent is placed on the parent at nedyn's offset.
+  MuJoCo's world is the robot's base frame (gravity is set there): the answers are
+  rotated into nedyn's world axes (without it planar2r was off by 1.0).
+
 canonical: the model built with ``mujoco.MjSpec`` from the Robot: one body per
 joint at the joint placement, a hinge or slide about the joint axis, explicit
 inertial (mass, centre of mass, full inertia), armature; joint offsets added to q.

@@ -19,6 +19,13 @@ Traps handled (each with a test in tests/engines/test_engine_traps.py that fails
 - A floating base is Pinocchio's free flyer (``JointModelFreeFlyer`` as the root joint),
   whose coordinates are nedyn's: (x, y, z, qx, qy, qz, qw) and the root's body twist
   (v, w), both in the root frame; it comes first in q and v in both.
+- Frames: nedyn's are URDF links, Pinocchio's BODY frames of the same names (the canonical
+  build adds nedyn's frames as BODY frames). Pinocchio's world is the robot's base frame
+  (gravity is set there): Jacobians and accelerations are rotated into nedyn's world
+  axes. Jdot qd is getFrameClassicalAcceleration (LOCAL_WORLD_ALIGNED) at zero
+  acceleration, not getFrameJacobianTimeVariation(LOCAL_WORLD_ALIGNED) qd, which lacks
+  the w x v term (Pinocchio issue 2141). computeFrameJacobian returns shape (6,) when
+  nv = 1: reshaped.
 
 canonical: a ``pinocchio.Model`` built joint by joint from the Robot (joint
 placements, unaligned revolute/prismatic axes, body inertias at the centre of mass,
