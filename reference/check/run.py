@@ -278,7 +278,8 @@ def run(cases: list, engines: tuple | None = None, modes: tuple = ("native", "ca
     engines: registered engine names (default: every registered engine). Each engine runs
     on each case in a fresh process of its own (fresh engine state, and a segmentation
     fault or a hang costs only that engine's records, as 'unsupported' with the reason),
-    at most jobs processes at a time, each within timeout seconds.
+    at most jobs processes at a time, each within timeout seconds; an engine that refuses
+    the case in every mode by ``Engine.refusal`` gets its records here, without a process.
     """
     engines = registry.names() if engines is None else tuple(engines)
     tasks = [(case, e, tuple(modes)) for case in cases for e in engines]
