@@ -18,6 +18,7 @@ import sys
 import numpy as np
 
 from .errors import ModelError
+from .frames import TWIST
 from .info import format_info, format_models
 from .loading import load
 from .quantities import EXPRESSED, FRAME_QUANTITIES, FRAMED, QUANTITIES, by_name
@@ -169,10 +170,6 @@ def _writable_out(out: str) -> None:
         writable_folder(out)
     except ValueError as e:
         raise UsageError(f"--out {e}") from None
-
-
-#: the rows of a frame's velocity, Jacobian and Cartesian inertia
-TWIST = ("vx", "vy", "vz", "wx", "wy", "wz")
 
 
 def _print_result(robot, quantity, value: np.ndarray) -> None:

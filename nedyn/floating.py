@@ -84,7 +84,8 @@ def quaternion_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.concatenate([aw * bv + bw * av + np.cross(av, bv), aw * bw - np.sum(av * bv, -1, keepdims=True)], -1)
 
 
-def _hat(phi: np.ndarray) -> np.ndarray:
+def skew(phi: np.ndarray) -> np.ndarray:
+    """[phi]x, the cross-product matrix, for phi (..., 3): shape (..., 3, 3)."""
     x, y, z = phi[..., 0], phi[..., 1], phi[..., 2]
     zero = np.zeros_like(x)
     return np.stack([np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], -2)
@@ -110,7 +111,7 @@ def exp6(twist: np.ndarray) -> tuple:
     sinc_half = np.where(small, 0.5 - theta * theta / 48.0, np.sin(half) / safe)     # sin(t/2) / t
     quaternion = np.concatenate([sinc_half[..., None] * phi, np.cos(half)[..., None]], -1)
     a, b = _left_jacobian_coefficients(theta)
-    K = _hat(phi)
+    K = skew(phi)
     V = np.eye(3) + a[..., None, None] * K + b[..., None, None] * (K @ K)
     return quaternion, np.einsum("...ij,...j->...i", V, rho)
 
@@ -128,7 +129,7 @@ def log6(quaternion: np.ndarray, translation: np.ndarray) -> np.ndarray:
     t = np.where(theta < _SMALL_ANGLE, 1.0, theta)
     c = np.where(theta < _SMALL_ANGLE, 1.0 / 12.0 + theta * theta / 720.0,
                  (1.0 - 0.5 * t / np.tan(0.5 * t)) / (t * t))
-    K = _hat(phi)
+    K = skew(phi)
     V_inverse = np.eye(3) - 0.5 * K + c[..., None, None] * (K @ K)
     return np.concatenate([np.einsum("...ij,...j->...i", V_inverse, translation), phi], -1)
 

@@ -39,10 +39,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import kinematics, states
+from . import floating, kinematics, states
 from .robot import PRISMATIC, Robot
 
 EXPRESSED = ("world", "frame")
+#: the names of a twist's components, the rows of a Jacobian
+TWIST = ("vx", "vy", "vz", "wx", "wy", "wz")
 
 
 def frame_body(robot: Robot, frame: str | None) -> tuple:
@@ -134,13 +136,6 @@ def _cross_columns(w: np.ndarray, columns: np.ndarray) -> np.ndarray:
     return np.cross(w[:, :, None], columns, axis=1)
 
 
-def _skew(x: np.ndarray) -> np.ndarray:
-    """[x]x for x (B, 3): (B, 3, 3)."""
-    zero = np.zeros_like(x[:, 0])
-    return np.stack([np.stack([zero, -x[:, 2], x[:, 1]], -1), np.stack([x[:, 2], zero, -x[:, 0]], -1),
-                     np.stack([-x[:, 1], x[:, 0], zero], -1)], -2)
-
-
 class _Kinematics:
     """The poses (and, given qd, the velocities) that a frame's Jacobian and its rate are
     made of, for a flat batch q (B, nq), qd (B, nv)."""
@@ -207,7 +202,7 @@ class _Kinematics:
         if robot.floating:             # v = (v, w) of the root, root frame
             R = self.T_root[:, :3, :3]
             J[:, :3, 0:3] = R
-            J[:, :3, 3:6] = -_skew(self.p - self.T_root[:, :3, 3]) @ R
+            J[:, :3, 3:6] = -floating.skew(self.p - self.T_root[:, :3, 3]) @ R
             J[:, 3:, 3:6] = R
         return J
 
@@ -224,10 +219,10 @@ class _Kinematics:
                 J_dot[:, 3:, column] = z_dot
         if robot.floating:             # R_dot = [w_root]x R, and r = p - p_root moves at p_dot - v_root
             R = self.T_root[:, :3, :3]
-            R_dot = _skew(self.w_root) @ R
+            R_dot = floating.skew(self.w_root) @ R
             r, r_dot = self.p - self.T_root[:, :3, 3], self.p_dot - self.v_root
             J_dot[:, :3, 0:3] = R_dot
-            J_dot[:, :3, 3:6] = -_skew(r_dot) @ R - _skew(r) @ R_dot
+            J_dot[:, :3, 3:6] = -floating.skew(r_dot) @ R - floating.skew(r) @ R_dot
             J_dot[:, 3:, 3:6] = R_dot
         return J_dot
 

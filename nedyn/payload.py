@@ -10,6 +10,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import dynamics, frames, states
+from .inertia_tensor import combine, inertia_problem, rotate_inertia, triangle_inequality_problem
 from .robot import Robot
 
 #: |tau_p| (N m per kg) at or below which a joint takes no part in the capacity (the toolbox's 1e-10)
@@ -33,38 +34,20 @@ def with_payload(robot: Robot, mass: float, com=(0.0, 0.0, 0.0), inertia=None, f
     if c.shape != (3,) or not np.all(np.isfinite(c)):
         raise ValueError(f"payload com must be 3 finite numbers (m, in frame {name!r}), got {com!r}")
     I = np.zeros((3, 3)) if inertia is None else np.asarray(inertia, dtype=float)
-    if I.shape != (3, 3) or not np.all(np.isfinite(I)) or np.abs(I - I.T).max() > 1e-12 * max(1.0, np.abs(I).max()):
-        raise ValueError(f"payload inertia must be a symmetric 3x3 matrix (kg m^2), got {inertia!r}")
-    moments = np.linalg.eigvalsh(I)
-    if moments.min() < -1e-12 * max(1.0, moments.max()) or 2 * moments.max() > moments.sum() * (1 + 1e-12) + 1e-15:
-        raise ValueError(f"payload inertia has principal moments {moments.tolist()}: not a rigid body's "
-                         "(each must be >= 0 and at most the sum of the other two)")
+    if I.shape != (3, 3) or not np.all(np.isfinite(I)):
+        raise ValueError(f"payload inertia must be a 3x3 matrix of finite numbers (kg m^2), got {inertia!r}")
+    problem = inertia_problem(I) or triangle_inequality_problem(I)       # a payload is a real body
+    if problem:
+        raise ValueError(f"payload inertia {problem}")
     if body < 0 and not robot.floating:
         raise ValueError(f"frame {name!r} of robot {robot.name!r} is fixed to the base: a payload there moves no joint")
-    R, p = T_body_frame[:3, :3], T_body_frame[:3, 3]
-    c_body, I_body = R @ c + p, R @ I @ R.T
+    payload = (m, T_body_frame[:3, :3] @ c + T_body_frame[:3, 3], rotate_inertia(T_body_frame[:3, :3], I))
     if body < 0:
-        m0, c0, I0 = robot.root_mass, robot.root_com, robot.root_inertia_com
-        total, centre, about = _combine(m0, c0, I0, m, c_body, I_body)
+        total, centre, about = combine([(robot.root_mass, robot.root_com, robot.root_inertia_com), payload])
         return dataclasses.replace(robot, root_mass=total, root_com=centre, root_inertia_com=about)
-    total, centre, about = _combine(robot.mass[body], robot.com[body], robot.inertia_com[body], m, c_body, I_body)
     masses, coms, inertias = robot.mass.copy(), robot.com.copy(), robot.inertia_com.copy()
-    masses[body], coms[body], inertias[body] = total, centre, about
+    masses[body], coms[body], inertias[body] = combine([(masses[body], coms[body], inertias[body]), payload])
     return dataclasses.replace(robot, mass=masses, com=coms, inertia_com=inertias)
-
-
-def _combine(m0, c0, I0, m1, c1, I1) -> tuple:
-    """Two rigid bodies in one frame as one: mass, centre of mass, inertia about it."""
-    total = m0 + m1
-    if total == 0:
-        return 0.0, np.zeros(3), I0 + I1
-    centre = (m0 * np.asarray(c0) + m1 * c1) / total
-
-    def shifted(m, c):
-        d = np.asarray(c) - centre
-        return m * (d @ d * np.eye(3) - np.outer(d, d))
-
-    return total, centre, I0 + shifted(m0, c0) + I1 + shifted(m1, c1)
 
 
 class PayloadCapacity(NamedTuple):

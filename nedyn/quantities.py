@@ -33,13 +33,17 @@ class Quantity:
     function: Callable       # nedyn's: function(robot, *inputs)
     inputs: tuple            # names from INPUTS, in the function's order
     description: str         # one line, for the CLI and the report
-    matrix: bool = False     # (..., n, n) rather than (..., n)
     #: what the entries of one state's value are: "dofs" (nv), "dof pairs" (nv, nv),
     #: "twist" (6: linear, angular) or "twist by dofs" (6, nv)
     entries: str = "dofs"
     #: the quantity whose inverse this is (forward dynamics inverts inverse dynamics): an
     #: answer is then judged by putting it back into that one (a backward error)
     inverse_of: str | None = None
+
+    @property
+    def matrix(self) -> bool:
+        """(..., nv, nv) rather than (..., nv)."""
+        return self.entries == "dof pairs"
 
     @property
     def function_name(self) -> str:
@@ -67,13 +71,12 @@ _TABLE = (
              "complete inverse dynamics u = M qdd + c + g + F(qd)"),
     Quantity("gravity", dynamics.gravity, ("q",), "gravity term g(q)"),
     Quantity("coriolis", dynamics.coriolis, ("q", "qd"), "Coriolis and centrifugal term c(q, qd)"),
-    Quantity("mass_matrix", dynamics.inertia, ("q",), "inertia matrix M(q)", matrix=True, entries="dof pairs"),
+    Quantity("mass_matrix", dynamics.inertia, ("q",), "inertia matrix M(q)", entries="dof pairs"),
     Quantity("momentum", dynamics.momentum, ("q", "qd"), "generalised momentum p = M(q) qd"),
     Quantity("forward_dynamics", simulation.accel, ("q", "qd", "u"), "forward dynamics qdd = M^-1 (u - n(q, qd))",
              inverse_of="inverse_dynamics"),
     Quantity("coriolis_matrix", _christoffel, ("q", "qd"),
-             "the Christoffel Coriolis matrix C(q, qd), C qd = c (Kawasaki's formula)", matrix=True,
-             entries="dof pairs"),
+             "the Christoffel Coriolis matrix C(q, qd), C qd = c (Kawasaki's formula)", entries="dof pairs"),
     Quantity("jacobian", frames.jacobian, ("q",),
              "geometric Jacobian J(q) of a frame (default the end effector), rows (v, w), world axes",
              entries="twist by dofs"),

@@ -27,10 +27,10 @@ from typing import NamedTuple
 import numpy as np
 
 from nedyn import states as state_arrays
-from nedyn.quantities import QUANTITIES
+from nedyn.quantities import FRAMED, QUANTITIES
 
 #: the quantities of a frame's kinematics (the end effector's), and the joint-space dynamics
-FRAME_KINEMATICS = frozenset({"jacobian", "frame_acceleration_bias"})
+FRAME_KINEMATICS = FRAMED & frozenset(QUANTITIES)
 DYNAMICS_QUANTITIES = frozenset(QUANTITIES) - FRAME_KINEMATICS
 
 #: what a loading mode can witness independently of nedyn: its reading of the file

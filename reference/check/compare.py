@@ -9,6 +9,7 @@ import dataclasses
 import numpy as np
 
 import nedyn
+from nedyn.frames import TWIST
 from nedyn.quantities import QUANTITIES
 
 from ..base import Unsupported
@@ -81,10 +82,6 @@ class Deviation:
         a, b = (np.array(k) for k in zip(*common))
         scale = np.maximum(self.scale[a], other.scale[b])
         return float((np.abs(self.diff[a] - other.diff[b]).max(axis=1) / scale).max())
-
-
-#: the names of a twist's components (a frame's velocity, a Jacobian's rows)
-TWIST = ("vx", "vy", "vz", "wx", "wy", "wz")
 
 
 def entry_name(flat: int, names, entries: str) -> str:

@@ -261,7 +261,7 @@ def test_errors_name_the_frame_the_argument_and_the_value():
         nedyn.jacobian(puma, q, expressed="base")
     with pytest.raises(ValueError, match="payload mass must be a finite number >= 0 kg, got -1"):
         puma.with_payload(-1)
-    with pytest.raises(ValueError, match="payload inertia has principal moments"):
+    with pytest.raises(ValueError, match="payload inertia breaks the triangle inequality: principal moments"):
         puma.with_payload(1.0, inertia=np.diag([1.0, 0.1, 0.1]))
     with pytest.raises(ValueError, match="torque_limits must have shape \\(6,\\) or \\(2, 6\\), got \\(5,\\)"):
         nedyn.payload_capacity(puma, q, np.ones(5))
