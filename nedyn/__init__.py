@@ -18,7 +18,7 @@ from .factorisation import coriolis_matrix, inertia_derivative, ne_modified
 from .floating import difference, integrate
 from .frames import frame_acceleration_bias, frame_pose, frame_velocity, jacobian, jacobian_dot
 from .kinematics import body_poses, link_poses, potential_energy
-from .operational import cartesian_inertia
+from .operational import cartesian_inertia, inverse_cartesian_inertia
 from .payload import PayloadCapacity, payload_capacity
 from .simulation import Simulation, accel, simulate
 from .loading import builtin_models, load
@@ -30,6 +30,6 @@ __all__ = [
     "Contributions", "DHJoint", "DHTable", "ModelError", "PayloadCapacity", "Robot", "Simulation", "accel",
     "body_poses", "builtin_models", "cartesian_inertia", "contributions", "coriolis", "coriolis_matrix", "difference",
     "frame_acceleration_bias", "frame_pose", "frame_velocity", "friction", "gravity", "inertia", "inertia_derivative",
-    "integrate", "jacobian", "jacobian_dot", "kinetic_energy", "link_poses", "load", "momentum", "ne", "ne_modified",
+    "integrate", "inverse_cartesian_inertia", "jacobian", "jacobian_dot", "kinetic_energy", "link_poses", "load", "momentum", "ne", "ne_modified",
     "payload_capacity", "potential_energy", "read_dh_toml", "robot_from_dh", "simulate", "trajectory",
 ]

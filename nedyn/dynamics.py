@@ -104,6 +104,26 @@ def inertia(robot: Robot, q, *, method: str = "crba") -> np.ndarray:
     return M.reshape(lead + (n, n))
 
 
+#: M(q) counts as singular where its smallest eigenvalue is at most this times max(1, its
+#: largest entry): a joint that moves no mass, to rounding
+SINGULAR_INERTIA = 1e-12
+
+
+def positive_definite(M) -> np.ndarray:
+    """Where inertia matrices M, shape (..., n, n), are positive definite beyond rounding:
+    bool (...), False where an entry is not finite or the smallest eigenvalue is at most
+    1e-12 times max(1, max |M_ij|) (forward dynamics and the Cartesian inertia do not
+    exist there)."""
+    M = np.asarray(M)
+    finite = np.isfinite(M).all(axis=(-2, -1))
+    if M.shape[-1] == 0:                # no coordinates: nothing to be singular
+        return finite
+    smallest = np.full(M.shape[:-2], -np.inf)
+    smallest[finite] = np.linalg.eigvalsh(M[finite]).min(axis=-1)        # one batched call
+    size = np.abs(np.where(np.isfinite(M), M, 0.0)).max(axis=(-2, -1), initial=0.0)
+    return finite & (smallest > SINGULAR_INERTIA * np.maximum(1.0, size))
+
+
 def momentum(robot: Robot, q, qd) -> np.ndarray:
     """Generalised momentum p = M(q) qd = NE_0(q, 0, qd), shape (..., n).
 

@@ -34,10 +34,12 @@ class Quantity:
     inputs: tuple            # names from INPUTS, in the function's order
     description: str         # one line, for the CLI and the report
     #: what the entries of one state's value are: "dofs" (nv), "dof pairs" (nv, nv),
-    #: "twist" (6: linear, angular) or "twist by dofs" (6, nv)
+    #: "twist" (6: linear, angular), "twist by dofs" (6, nv) or "twist pairs" (6, 6)
     entries: str = "dofs"
-    #: the quantity whose inverse this is (forward dynamics inverts inverse dynamics): an
-    #: answer is then judged by putting it back into that one (a backward error)
+    #: the quantity whose inverse this is (forward dynamics inverts the inverse dynamics,
+    #: the Cartesian inertia ``nedyn.inverse_cartesian_inertia``): an answer is then judged
+    #: against nedyn's value of that one (``reference.check.inverses``), and where it is
+    #: singular there is no answer to judge
     inverse_of: str | None = None
 
     @property
@@ -83,6 +85,9 @@ _TABLE = (
     Quantity("frame_acceleration_bias", frames.frame_acceleration_bias, ("q", "qd"),
              "Jdot qd of a frame (default the end effector), world axes: its classical acceleration at qdd = 0",
              entries="twist"),
+    Quantity("cartesian_inertia", operational.cartesian_inertia, ("q",),
+             "the Cartesian inertia (J M^-1 J^T)^-1 of a frame (default the end effector), world axes, 6 x 6",
+             entries="twist pairs", inverse_of="inverse_cartesian_inertia"),
 )
 
 #: name -> Quantity, in the order above
@@ -95,11 +100,9 @@ FRAME_QUANTITIES = MappingProxyType({q.name: q for q in (
     Quantity("jacobian_dot", frames.jacobian_dot, ("q", "qd"), "the Jacobian's time derivative Jdot(q, qd)"),
     Quantity("frame_pose", frames.frame_pose, ("q",), "the frame's pose in the world, 4 x 4"),
     Quantity("frame_velocity", frames.frame_velocity, ("q", "qd"), "the frame's velocity J qd: (v, w)"),
-    Quantity("cartesian_inertia", operational.cartesian_inertia, ("q",),
-             "the Cartesian inertia (J M^-1 J^T)^-1, world axes, 6 x 6"),
 )})
 #: the quantities that take frame=NAME (default the end effector)
-FRAMED = frozenset({"jacobian", "frame_acceleration_bias", *FRAME_QUANTITIES})
+FRAMED = frozenset({"jacobian", "frame_acceleration_bias", "cartesian_inertia", *FRAME_QUANTITIES})
 #: those that also take expressed="world" | "frame"
 EXPRESSED = frozenset({"jacobian", "jacobian_dot", "frame_velocity"})
 

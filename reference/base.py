@@ -219,6 +219,11 @@ class Instance:
         qdd = 0), shape (..., 6)."""
         return self._batched("frame_acceleration_bias", q=q, qd=qd)
 
+    def cartesian_inertia(self, q):
+        """The end-effector frame's Cartesian inertia (J M^-1 J^T)^-1, world axes, shape
+        (..., 6, 6); nan where the engine's J M^-1 J^T is singular."""
+        return self._batched("cartesian_inertia", q=q)
+
     def _batched(self, quantity: str, method: str | None = None, **arrays):
         """Check the quantity is answered, broadcast the arrays and ask state by state."""
         if quantity not in self.engine.quantities:
@@ -234,7 +239,7 @@ class Instance:
             return f"{self.engine.name} has no Christoffel Coriolis matrix"
         if quantity in FRAME_KINEMATICS:
             return (f"the {self.engine.name} adapter answers the joint-space dynamics only, no frame kinematics "
-                    "(Jacobian, Jdot qd)")
+                    "(Jacobian, Jdot qd, Cartesian inertia)")
         return f"{self.engine.name} has no {quantity.replace('_', ' ')}"
 
     # defaults derived from other answers of the same engine
@@ -249,6 +254,16 @@ class Instance:
             return np.linalg.solve(self._mass_matrix(q), u - self._bias(q, qd))
         except np.linalg.LinAlgError:
             return np.full(self.robot.nv, np.nan)
+
+    def _cartesian_inertia(self, q):
+        """(J M^-1 J^T)^-1 from the engine's own Jacobian and mass matrix, inverted by numpy
+        (a witness derived from them: ``Engine.derived``); nan where the engine's M or
+        J M^-1 J^T is singular."""
+        J = self._jacobian(q)
+        try:
+            return np.linalg.inv(J @ np.linalg.solve(self._mass_matrix(q), J.T))
+        except np.linalg.LinAlgError:
+            return np.full((6, 6), np.nan)
 
     def _coriolis_matrix(self, q, qd):
         """The Christoffel C by Kawasaki's formula over the engine's own c = bias - gravity:

@@ -91,12 +91,15 @@ class MujocoEngine(Engine):
     preload = ("mujoco",)
     requires = ("mujoco",)
     quantities = frozenset({"inverse_dynamics", "gravity", "coriolis", "mass_matrix", "momentum",
-                            "forward_dynamics", "coriolis_matrix", "jacobian", "frame_acceleration_bias"})
+                            "forward_dynamics", "coriolis_matrix", "jacobian", "frame_acceleration_bias",
+                            "cartesian_inertia"})
     derived = {"coriolis_matrix": "Kawasaki's formula over the engine's bias forces (it exposes no Coriolis matrix)",
                "jacobian": "mj_jac at the end-effector frame's origin on its link's body (a link fused into its "
                            "parent: at nedyn's offset on the parent)",
                "frame_acceleration_bias": "mj_jacDot qvel + mj_jac qacc at the frame's origin, qacc nedyn's zero "
-                                          "acceleration in MuJoCo's coordinates"}
+                                          "acceleration in MuJoCo's coordinates",
+               "cartesian_inertia": "(J M^-1 J^T)^-1 from mj_jac at the frame's origin and mj_fullM, inverted by "
+                                    "numpy (MuJoCo has no operational-space inertia)"}
     budget = 1e-12
     budget_reason = "double precision and the same recursive algorithms (RNE, CRB)"
     compared_with = "without_friction"

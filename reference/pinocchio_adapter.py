@@ -25,7 +25,9 @@ Traps handled (each with a test in tests/engines/test_engine_traps.py that fails
   axes. Jdot qd is getFrameClassicalAcceleration (LOCAL_WORLD_ALIGNED) at zero
   acceleration, not getFrameJacobianTimeVariation(LOCAL_WORLD_ALIGNED) qd, which lacks
   the w x v term (Pinocchio issue 2141). computeFrameJacobian returns shape (6,) when
-  nv = 1: reshaped.
+  nv = 1: reshaped. The Cartesian inertia is the inverse of computeDelassusMatrix for a 6D
+  constraint at the frame, which comes in the frame's own axes even when the constraint
+  is declared LOCAL_WORLD_ALIGNED: rotated into the world's.
 
 canonical: a ``pinocchio.Model`` built joint by joint from the Robot (joint
 placements, unaligned revolute/prismatic axes, body inertias at the centre of mass,
@@ -51,6 +53,8 @@ class PinocchioEngine(Engine):
     budget = 1e-12
     budget_reason = "double precision and the same recursive algorithms (RNEA, CRBA, ABA)"
     compared_with = "without_friction"
+    derived = {"cartesian_inertia": "the inverse (numpy) of Pinocchio's Delassus matrix J M^-1 J^T of a 6D constraint "
+                                    "at the frame (computeDelassusMatrix)"}
 
     def refusal(self, robot, mode):
         reason = urdf_refusal(robot, "Pinocchio") if mode == "native" else None
@@ -197,6 +201,37 @@ class PinocchioInstance(Instance):
 
     def _frame_acceleration_bias(self, q, qd):
         return self._to_world @ self.frame_classical_acceleration(q, qd, self.robot.ee_frame)
+
+    def _cartesian_inertia(self, q):
+        return self.cartesian_inertia_of(q, self.robot.ee_frame)
+
+    def cartesian_inertia_of(self, q, name: str):
+        """The frame's Cartesian inertia, world axes (6, 6): the inverse of Pinocchio's
+        Delassus matrix J M^-1 J^T (computeDelassusMatrix) of a 6D constraint at the frame,
+        which it gives in the frame's own axes (LOCAL, whatever the constraint's reference
+        frame), turned into the world's; nan where it is singular."""
+        frame = self._frame_placement(q, np.zeros(self.robot.nv), name)
+        models, datas = self._constraint(name, frame)
+        D = self.pin.computeDelassusMatrix(self.model, self.data, self._config(q), models, datas, 0.0)
+        X = self._to_world @ np.kron(np.eye(2), self.data.oMf[frame].rotation)
+        try:
+            return X @ np.linalg.inv(D) @ X.T
+        except np.linalg.LinAlgError:
+            return np.full((6, 6), np.nan)
+
+    def _constraint(self, name: str, frame: int) -> tuple:
+        """(models, datas) of a 6D rigid constraint at the frame, built once per frame."""
+        cache = self.__dict__.setdefault("_constraints", {})
+        if name not in cache:
+            pin, placed = self.pin, self.model.frames[frame]
+            constraint = pin.RigidConstraintModel(pin.ContactType.CONTACT_6D, self.model, placed.parentJoint,
+                                                  placed.placement, pin.LOCAL)
+            models, datas = pin.StdVec_RigidConstraintModel(), pin.StdVec_RigidConstraintData()
+            models.append(constraint)
+            datas.append(constraint.createData())
+            pin.initConstraintDynamics(self.model, self.data, models, datas)
+            cache[name] = models, datas
+        return cache[name]
 
     def frame_classical_acceleration(self, q, qd, name: str):
         """getFrameClassicalAcceleration in LOCAL_WORLD_ALIGNED at zero acceleration (6,):

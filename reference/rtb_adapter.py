@@ -142,6 +142,18 @@ class RtbInstance(Instance):
         """jacob0: the last link's frame (nedyn's end effector of a DH robot), base and world axes."""
         return np.asarray(self.model.jacob0(q), dtype=float).reshape(6, self.robot.n)
 
+    def _cartesian_inertia(self, q):
+        """inertia_x(q, representation=None): J^-T M J^-1 with jacob0 and M with G^2 Jm;
+        nan where J is singular."""
+        if self.robot.n != 6:
+            raise Unsupported(f"the toolbox's inertia_x is J^-T M J^-1, defined for six joints ({self.robot.name!r} "
+                              f"has {self.robot.n}); the pseudo-inverse it falls back on, pinv(J)^T M pinv(J), is "
+                              "not (J M^-1 J^T)^-1")
+        try:
+            return np.asarray(self.model.inertia_x(q, representation=None), dtype=float)
+        except np.linalg.LinAlgError:
+            return np.full((6, 6), np.nan)
+
     def _frame_acceleration_bias(self, q, qd):
         J_dot = np.asarray(self.model.jacob0_dot(q, qd), dtype=float).reshape(6, self.robot.n)
         return J_dot @ np.asarray(qd, dtype=float)

@@ -76,8 +76,8 @@ def from_json(text: str, where: str = "the JSON file") -> dict:
 
 def witnesses(result) -> dict:
     """quantity -> the engines that answer it on this model (any mode; nedyn's identities
-    aside), or None where the model does not define it (forward dynamics with M(q) singular
-    at every sampled state)."""
+    aside), or None where the model does not define it at any sampled state (forward
+    dynamics with M(q) singular, the Cartesian inertia with J M^-1 J^T singular)."""
     from nedyn.quantities import QUANTITIES
 
     out = {q: set() for q in QUANTITIES}
@@ -110,8 +110,12 @@ def witness_lines(results) -> list:
         lines.append(f"    {m} {q}: {', '.join(engines) or 'none'}")
     if len(thin) > 5:
         lines.append(f"    ... and {len(thin) - 5} more (see --json or --report)")
-    if undefined:
-        lines.append(f"    undefined, so not counted (M(q) singular at every sampled state): {', '.join(undefined)}")
+    for q in quantities:
+        models = [m for m, t in tables.items() if t[q] is None]
+        if models:
+            shown = ", ".join(models[:4]) + (f" and {len(models) - 4} more" if len(models) > 4 else "")
+            lines.append(f"    undefined at every sampled state, so not counted: {q} on {len(models)} "
+                         f"model{'s' if len(models) > 1 else ''} ({shown}; the records say why)")
     return lines
 
 

@@ -59,7 +59,7 @@ def _matrix_cell(records: list) -> dict:
 def _witness_cell(engines) -> dict:
     """A cell of the witness table: how many engines answer, which, and whether that is enough."""
     if engines is None:
-        return {"status": "unsupported", "text": "undefined", "title": "M(q) is singular at every sampled state"}
+        return {"status": "unsupported", "text": "undefined", "title": "undefined at every sampled state (the record says why)"}
     return {"status": "agree" if len(engines) >= 2 else "nedyn-fails", "text": str(len(engines)),
             "title": ", ".join(sorted(engines)) or "no engine answers"}
 

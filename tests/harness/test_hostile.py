@@ -4,6 +4,7 @@ engine processes that outlive their parent or their answer, faults that must sho
 
 import json
 import os
+import re
 import signal
 import stat
 import subprocess
@@ -83,12 +84,14 @@ def test_a_baseline_says_what_matched_what_is_new_what_vanished_and_what_changed
     model = tmp_path / "arm.urdf"
     model.write_text(BRANCHY)
     baseline = tmp_path / "baseline.json"
-    assert check(capsys, str(model), *FAST, "--baseline", str(baseline), "--update-baseline")[0] == 0
+    status, out, _ = check(capsys, str(model), *FAST, "--baseline", str(baseline), "--update-baseline")
+    assert status == 0
+    n = int(re.search(r"(\d+) comparisons", out).group(1))         # every record, each in the baseline
     assert oct(stat.S_IMODE(baseline.stat().st_mode)) == oct(0o666 & ~_umask())     # the user's umask
     doc = json.loads(baseline.read_text())
     assert doc["models"]["branchy"]["sha256"] and doc["versions"]["pinocchio"]
     status, out, _ = check(capsys, str(model), *FAST, "--baseline", str(baseline))
-    assert status == 0 and "baseline: 23 records matched, 0 new, 0 vanished" in out
+    assert status == 0 and f"baseline: {n} records matched, 0 new, 0 vanished" in out
     # a record that vanished, a version that changed, a model file that changed
     doc["records"]["branchy/pinocchio/native/lost_quantity"] = {"status": "agree", "max_rel_err": 0.0, "budget": 1e-12}
     doc["versions"]["pinocchio"] = "0.0.1"
@@ -96,13 +99,13 @@ def test_a_baseline_says_what_matched_what_is_new_what_vanished_and_what_changed
     model.write_text(BRANCHY.replace("<robot", "<!-- edited -->\n<robot"))
     status, out, _ = check(capsys, str(model), *FAST, "--baseline", str(baseline))
     assert status == 1
-    assert "23 records matched, 0 new, 1 vanished" in out
+    assert f"{n} records matched, 0 new, 1 vanished" in out
     assert "regressed: branchy/pinocchio/native/lost_quantity: vanished (it was agree in the baseline)" in out
     assert "baseline: pinocchio 0.0.1 -> " in out
     assert f"baseline: model branchy changed since the baseline (file {model}, sha256 " in out
     # a baseline made from other models matches nothing: that is no pass
     status, out, _ = check(capsys, "planar2r", *FAST, "--baseline", str(baseline))
-    assert status == 1 and "0 records matched, 23 new" in out and "1 baseline models not checked" in out
+    assert status == 1 and re.search(r"0 records matched, [1-9]\d* new", out) and "1 baseline models not checked" in out
     assert "regressed: the baseline matches no record of this run" in out
 
 
@@ -276,7 +279,8 @@ def test_engines_read_what_nedyn_tolerates_before_the_declaration_and_after_the_
     assert status == 0 and "engine faults" not in stdout, stdout
     doc = json.loads(out.read_text())
     answered = [r for r in doc["records"] if r["engine"] in ("mujoco", "pybullet")
-                and r["quantity"] in reference.engine(r["engine"]).quantities]
+                and r["quantity"] in reference.engine(r["engine"]).quantities
+                and "undefined" not in (r["evidence"] or {})]          # the model defines it (a Lambda needs 6 joints)
     assert answered and {r["status"] for r in answered} <= {"agree", "engine-outlier"}
     assert all(any("read without" in m for m in model["lint"]) for model in doc["models"].values())
 

@@ -7,6 +7,7 @@ import dataclasses
 
 import numpy as np
 
+from nedyn.quantities import QUANTITIES
 from reference.check.compare import Deviation, Record
 from reference.check.verdict import GATE_FAILS, decide
 
@@ -100,7 +101,9 @@ def test_the_witness_count_leaves_out_what_the_model_does_not_define():
     thin = [dataclasses.replace(record("pinocchio", "native"), model="hand", quantity="mass_matrix")]
     results = [ModelResult("arm", answered + [undefined], [], {}), ModelResult("hand", thin, [], {})]
     lines = witness_lines(results)
-    # arm: gravity by two engines, seven quantities by none, forward dynamics undefined; hand: mass_matrix by one
-    assert lines[0].endswith("; 16 of 17 model x quantity cells rest on fewer than two")
+    # arm: gravity by two engines, forward dynamics undefined, the others by none; hand: mass_matrix by one
+    cells = 2 * len(QUANTITIES) - 1
+    assert lines[0].endswith(f"; {cells - 1} of {cells} model x quantity cells rest on fewer than two")
     assert "    arm inverse_dynamics: none" in lines and "    arm gravity: mujoco, pinocchio" not in lines
-    assert lines[-1] == "    undefined, so not counted (M(q) singular at every sampled state): arm forward_dynamics"
+    assert lines[-1] == ("    undefined at every sampled state, so not counted: forward_dynamics on 1 model (arm; the "
+                         "records say why)")
