@@ -42,6 +42,26 @@ def _link(rtb, convention: str, row: dict):
                Tc=list(row.get("coulomb", (0.0, 0.0))), qlim=list(limits) if limits else None, **constant)
 
 
+def toolbox_robot(robot):
+    """The toolbox's ``DHRobot`` of the robot's DH rows (its file, read here with tomllib),
+    with the robot's base pose and world gravity; motor inertia off where nedyn's robot
+    has none (``rigid_body``). A robot from ``DHRobot.nofriction()`` keeps a stale
+    ``ee_links`` (a copy of the last link that is not in its ``links``), so its
+    ``payload()`` changes nothing: this one is built from its links, as a user builds it."""
+    convention, rows, _ = dh_rows(robot)
+    import roboticstoolbox as rtb
+    from spatialmath import SE3
+
+    links = [_link(rtb, convention, row) for row in rows]
+    if not np.any(robot.motor_inertia):
+        for link in links:
+            link.Jm = 0.0
+    model = rtb.DHRobot(links, name=robot.name)
+    model.base = SE3(np.array(robot.base), check=False)
+    model.gravity = np.array(robot.gravity, dtype=float)
+    return model
+
+
 class RtbEngine(Engine):
     name = "rtb"
     package = "roboticstoolbox-python"
@@ -75,23 +95,14 @@ class RtbEngine(Engine):
         return super().refusal(robot, mode)
 
     def _open(self, robot, mode):
-        convention, rows, _ = dh_rows(robot)
-        import roboticstoolbox as rtb
-        from spatialmath import SE3
-
-        links = [_link(rtb, convention, row) for row in rows]
-        if not np.any(robot.motor_inertia):
-            for link in links:
-                link.Jm = 0.0
-        model = rtb.DHRobot(links, name=robot.name)
-        if not (np.any(robot.viscous) or np.any(robot.coulomb)):
+        model = toolbox_robot(robot)
+        if not (np.any(robot.viscous) or np.any(robot.coulomb)):       # nedyn stripped it: so here
+            base, gravity = model.base, model.gravity
             model = model.nofriction(coulomb=True, viscous=True)
-        model.base = SE3(np.array(robot.base), check=False)
-        model.gravity = np.array(robot.gravity, dtype=float)
+            model.base, model.gravity = base, gravity
         rigid = model.nofriction(coulomb=True, viscous=True)
         rigid.base, rigid.gravity = model.base, model.gravity
-        instance = (RtbPythonInstance if self.python else RtbInstance)(self, robot, mode, model, rigid)
-        return instance
+        return (RtbPythonInstance if self.python else RtbInstance)(self, robot, mode, model, rigid)
 
 
 class RtbPythonEngine(RtbEngine):

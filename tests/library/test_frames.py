@@ -162,6 +162,12 @@ def test_the_cartesian_inertia_is_symmetric_positive_definite_where_j_has_full_r
     A = J @ np.linalg.solve(M, np.swapaxes(J, -1, -2))
     values = np.linalg.eigvalsh(A)
     full = values[:, 0] > 1e-9 * values[:, -1]
+    clearly_singular = values[:, 0] < 1e-13 * values[:, -1]
+    defined = nedyn.operational.where_defined(robot, q)
+    assert defined[full].all() and not defined[clearly_singular].any()
+    condition_M = np.linalg.cond(M)                         # both form J M^-1 J^T through M
+    assert np.all(np.abs(nedyn.inverse_cartesian_inertia(robot, q) - A).max(axis=(-2, -1))
+                  < 1e-13 * condition_M * np.maximum(1.0, np.abs(A).max(axis=(-2, -1))))
     if full.all():
         Lambda = nedyn.cartesian_inertia(robot, q)
         assert scaled_error(Lambda, np.swapaxes(Lambda, -1, -2)) < ROUNDING
@@ -169,7 +175,7 @@ def test_the_cartesian_inertia_is_symmetric_positive_definite_where_j_has_full_r
         # the inverse of A, to the rounding A itself carries: cond(A) times a few ulps
         residual = np.abs(Lambda @ A - np.eye(6)).max(axis=(-2, -1))
         assert np.all(residual < 1e-13 * values[:, -1] / values[:, 0]), residual
-    elif (values[:, 0] < 1e-13 * values[:, -1]).any():         # clearly singular: refused, or the pseudo-inverse
+    elif clearly_singular.any():                                # refused, or the pseudo-inverse
         with pytest.raises(ValueError, match="J M\\^-1 J\\^T is singular at state"):
             nedyn.cartesian_inertia(robot, q)
         Lambda = nedyn.cartesian_inertia(robot, q, singular="pinv")
@@ -267,6 +273,15 @@ def test_errors_name_the_frame_the_argument_and_the_value():
         nedyn.payload_capacity(puma, q, np.ones(5))
     with pytest.raises(ValueError, match="J M\\^-1 J\\^T is singular at state 0 \\(rank 5 of 6"):
         nedyn.cartesian_inertia(puma, puma.poses["qz"])      # the stretched-out arm: a wrist singularity
+    massless_wrist = nedyn.DHTable("massless_wrist", "standard", tuple(
+        nedyn.DHJoint("revolute", a=0.3, alpha=np.pi / 2, mass=0.0 if i == 5 else 1.0, com=(0.1, 0.0, 0.0),
+                      inertia=np.diag([0.01, 0.02, 0.02]) * (i < 5)) for i in range(6)))
+    robot = nedyn.robot_from_dh(massless_wrist)
+    q = np.zeros((2, 6))
+    assert not nedyn.operational.where_defined(robot, q).any()
+    with pytest.raises(ValueError, match="robot 'massless_wrist': M\\(q\\) is not positive definite at state 0 "
+                                         "\\(a joint that moves no mass\\): no Cartesian inertia"):
+        nedyn.cartesian_inertia(robot, q, singular="pinv")
     ur5 = nedyn.load("ur5")
     with pytest.raises(ValueError, match="is fixed to the base: a payload there moves no joint"):
         ur5.with_payload(1.0, frame=ur5.base_link)
