@@ -20,7 +20,7 @@ from nedyn.quantities import QUANTITIES
 
 from .. import registry
 from . import files, output
-from .compare import IDENTITY_ENGINE
+from .compare import IDENTITY_ENGINE, SELF_CHECKS
 from .verdict import GATE_FAILS, STATUSES, UNEXPLAINED, UNSUPPORTED
 
 # the worst first; 'unsupported' (nothing answered) after 'agree'
@@ -54,6 +54,13 @@ def _matrix_cell(records: list) -> dict:
     ratio = max(r.max_rel_err / r.budget for r in answered)
     return {"status": worst.status, "text": f"{ratio:.0e}",
             "title": f"{worst.status}; worst error / budget = {ratio:.2g}"}
+
+
+def _in_table_order(quantities) -> list:
+    """The quantities as ``nedyn.quantities`` lists them, then nedyn's identities as
+    ``SELF_CHECKS`` does, then any other (a JSON from another version) by name."""
+    order = [*QUANTITIES, *SELF_CHECKS]
+    return sorted(quantities, key=lambda q: (order.index(q) if q in order else len(order), q))
 
 
 def _witness_cell(engines) -> dict:
@@ -257,10 +264,13 @@ def write_report(results, folder: str, command: list, extra: dict | None = None,
 def _write_pages(results, folder: str, command: list, final: str, jobs: int) -> None:
     """Every page and figure of the report into folder (to be renamed final)."""
     import jinja2
+    import markupsafe
 
     env = jinja2.Environment(loader=jinja2.PackageLoader("reference.check", "templates"),
                              autoescape=True,        # file text (link names, causes) is never markup
                              undefined=jinja2.StrictUndefined)
+    # a long name may break after its underscores, so that a column of short numbers stays narrow
+    env.filters["breakable"] = lambda name: markupsafe.Markup("_<wbr>").join(name.split("_"))
     versions = output.versions()
     records = output.records_of(results)
     columns = sorted({(r.engine, r.mode) for r in records if r.engine != IDENTITY_ENGINE},
@@ -268,7 +278,7 @@ def _write_pages(results, folder: str, command: list, final: str, jobs: int) -> 
     page = _pages(results)
     matrix = {res.model: {c: _matrix_cell([r for r in res.records if (r.engine, r.mode) == c]) for c in columns}
               for res in results}
-    quantity_columns = sorted({r.quantity for r in records})
+    quantity_columns = _in_table_order({r.quantity for r in records})
     by_quantity = {res.model: {q: _matrix_cell([r for r in res.records if r.quantity == q]) for q in quantity_columns}
                    for res in results}
     findings = sorted((r for r in records if r.status not in ("agree", UNSUPPORTED)),
@@ -282,7 +292,7 @@ def _write_pages(results, folder: str, command: list, final: str, jobs: int) -> 
         command=shlex.join(command), findings=findings, columns=columns, matrix=matrix, page=page,
         quantity_columns=quantity_columns, by_quantity=by_quantity, versions=versions,
         witness_cells=witness_cells, witness_columns=[q for q in quantity_columns if q in QUANTITIES]))
-    quantities = sorted({r.quantity for r in records})
+    quantities = quantity_columns
     figures = _all_figures(results, folder, {m: name[len("model-"):-len(".html")] for m, name in page.items()}, jobs)
     for result in results:
         if "error" in result.card:
