@@ -63,6 +63,46 @@ def test_the_toolbox_cartesian_inertia_of_the_puma_560():
     assert np.abs(Lambda - np.array(TOOLBOX_PUMA_INERTIA_X)).max() <= PRINTED
 
 
+# -- the MATLAB toolbox's published values (robotics-toolbox-matlab, unit_test/SerialLinkTest.m,
+#    commit 0541edf4c221049cc2c2850ca88288ef5f172fa9: Test_jacob0, Test_jacobn, Test_cinertia;
+#    mdl_puma560, printed with 4 decimals; its qn has q4 = 1) -------------------------------
+
+MATLAB_QZ, MATLAB_QN = [0, 1, 0, 0, 2, 0], [0, np.pi / 4, -np.pi, 1, np.pi / 4, 0]
+MATLAB_JACOB0 = {
+    "qz": [[0.1501, -0.6137, -0.2504, 0, 0, 0], [-0.1191, -0.0000, -0.0000, 0, 0, 0],
+           [-0.0000, -0.1191, -0.3524, 0, 0, 0], [0, -0.0000, -0.0000, -0.8415, -0.0000, -0.1411],
+           [0.0000, -1.0000, -1.0000, -0.0000, -1.0000, -0.0000], [1.0000, 0.0000, 0.0000, 0.5403, 0.0000, -0.9900]],
+    "qn": [[0.1501, 0.0144, 0.3197, 0, 0, 0], [0.5963, -0.0000, -0.0000, 0, 0, 0],
+           [-0.0000, 0.5963, 0.2910, 0, 0, 0], [0.0000, -0.0000, -0.0000, 0.7071, -0.5950, 0.7702],
+           [-0.0000, -1.0000, -1.0000, 0, -0.5403, -0.5950], [1.0000, 0.0000, 0.0000, -0.7071, -0.5950, -0.2298]]}
+MATLAB_JACOBN = {
+    "qz": [[-0.1485, 0.5908, 0.1982, 0, 0, 0], [-0.1191, 0.0000, 0.0000, 0, 0, 0],
+           [-0.0212, 0.2045, 0.3842, 0, 0, 0], [0.1411, 0, 0, 0.9093, 0, 0],
+           [-0.0000, -1.0000, -1.0000, -0.0000, -1.0000, 0], [-0.9900, 0.0000, 0.0000, -0.4161, 0.0000, 1.0000]],
+    "qn": [[0.3893, -0.4559, -0.1506, 0, 0, 0], [0.4115, 0.3633, 0.3633, 0, 0, 0],
+           [-0.2392, -0.1260, 0.1793, 0, 0, 0], [-0.7702, -0.5950, -0.5950, 0.7071, 0, 0],
+           [0.5950, -0.5403, -0.5403, -0.0000, -1.0000, 0], [-0.2298, 0.5950, 0.5950, 0.7071, 0.0000, 1.0000]]}
+MATLAB_CINERTIA_QN = [
+    [18.0741, -2.2763, -8.8446, -0.0283, 0.7541, -0.4015], [-2.2763, 11.2461, 1.7238, -0.0750, 0.2214, -0.4733],
+    [-8.8446, 1.7238, 14.1135, -0.0300, 0.7525, -0.4032], [-0.0283, -0.0750, -0.0300, 0.1377, -0.0171, 0.0492],
+    [0.7541, 0.2214, 0.7525, -0.0171, 0.4612, -0.2461], [-0.4015, -0.4733, -0.4032, 0.0492, -0.2461, 0.3457]]
+#: a value on a tie prints either way: jacob0's first entry is d3 = 0.15005 m, printed 0.1501
+ON_A_TIE = PRINTED * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("pose", ["qz", "qn"])
+@pytest.mark.parametrize("expressed,printed", [("world", MATLAB_JACOB0), ("frame", MATLAB_JACOBN)])
+def test_the_matlab_toolbox_jacobians_of_the_puma_560(pose, expressed, printed):
+    q = MATLAB_QZ if pose == "qz" else MATLAB_QN
+    J = nedyn.jacobian(nedyn.load("puma560"), q, expressed=expressed)
+    assert np.abs(J - np.array(printed[pose])).max() <= ON_A_TIE
+
+
+def test_the_matlab_toolbox_cartesian_inertia_of_the_puma_560():
+    Lambda = nedyn.cartesian_inertia(nedyn.load("puma560"), MATLAB_QN)
+    assert np.abs(Lambda - np.array(MATLAB_CINERTIA_QN)).max() <= PRINTED
+
+
 def test_the_toolbox_jacobian_rate_of_the_puma_560():
     """test_jacob_dot: jacob0_dot(qn, qd) is the Jacobian's derivative along qd (the toolbox
     checks it against a numerical Hessian; here a complex step, exact to rounding)."""
