@@ -38,7 +38,8 @@ def test_free_flyer_free_joint_and_the_energy_method_agree_with_nedyn(name, engi
     if engine != "mujoco":
         expected.add("coriolis_matrix")          # Pinocchio's, and the chart's mapped; MuJoCo has none for a free joint
     if engine != "lagrange":
-        expected |= {"jacobian", "frame_acceleration_bias"}     # the end effector's, nv columns
+        # the end effector's, nv columns; Lambda exists everywhere, as the base moves the frame every way
+        expected |= {"jacobian", "frame_acceleration_bias", "cartesian_inertia"}
     assert set(found) == expected
     assert max(found.values()) < instance.engine.budget, found
 

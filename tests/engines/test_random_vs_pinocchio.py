@@ -7,7 +7,7 @@ from hypothesis import given, note
 import nedyn
 import reference
 from nedyn.quantities import QUANTITIES
-from reference.check.compare import compare
+from reference.check.compare import UNDEFINED, compare
 from reference.check.sampling import sample
 from robot_texts import dh_toml
 from strategies import dh_tables, seeds
@@ -19,8 +19,12 @@ def agree_with_pinocchio(robot, seed):
     with reference.engine("pinocchio").load(robot, "canonical") as instance:
         for quantity in QUANTITIES:
             record = compare(instance, quantity, states, robot.name)
-            if record.status == "unsupported":     # only where M(q) is singular: a massless moving body
-                assert quantity == "forward_dynamics" and "M(q) is singular" in record.cause, record.cause
+            if record.status == "unsupported":
+                # only what the robot does not define: forward dynamics where M(q) is singular (a
+                # massless moving body), the Cartesian inertia where fewer than six directions move
+                # the end effector
+                assert quantity in ("forward_dynamics", "cartesian_inertia") and UNDEFINED in record.evidence, \
+                    record.cause
                 continue
             assert not record.disagrees, (f"{quantity}: {record.max_rel_err:.2e} at {record.worst_state}, "
                                           f"joint {record.worst_joint}")
