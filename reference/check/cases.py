@@ -16,6 +16,7 @@ import numpy as np
 import nedyn
 from nedyn.catalogue import catalogue
 
+from .config import tags
 from .sampling import States, sample
 
 
@@ -36,10 +37,11 @@ class Case:
         robot = self.robot
         with np.errstate(over="ignore"):         # absurd masses sum to inf: say so, do not warn
             mass = float(robot.mass.sum() + (robot.root_mass if robot.floating else 0.0))   # a free root moves too
-        return {"name": robot.name, "spec": self.spec, "file": str(robot.path) if robot.path else None,
+        card = {"name": robot.name, "spec": self.spec, "file": str(robot.path) if robot.path else None,
                 "sha256": fingerprint(robot.path), "joints": robot.n, "types": robot.joint_summary,
                 "shape": "chain" if robot.is_chain else "tree", "mass": mass, "source": robot.source,
                 **({"base": "floating", "root_mass": robot.root_mass} if robot.floating else {})}
+        return {**card, "tags": sorted(tags(card))}
 
     @property
     def lint(self) -> list:

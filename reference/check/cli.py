@@ -13,33 +13,56 @@ import contextlib
 import os
 import signal
 import sys
+from typing import TYPE_CHECKING, NamedTuple
 
 from .. import registry
+
+if TYPE_CHECKING:
+    from .config import Config
 
 MODES = {"native": ("native",), "canonical": ("canonical",), "both": ("native", "canonical")}
 
 
 def add_check_arguments(ck: argparse.ArgumentParser) -> None:
-    """The options of ``nedyn check`` (also read back from a JSON file's command line)."""
+    """The options of ``nedyn check`` (also read back from a JSON file's command line).
+    Those the configuration may set (``config.py``) default to None here."""
     ck.add_argument("models", metavar="MODEL", nargs="*",
-                    help="names or paths (default: every built-in and example-robot-data model nedyn loads)")
+                    help="names or paths (default: the configured set, else every built-in and example-robot-data "
+                         "model nedyn loads)")
+    ck.add_argument("--config", metavar="FILE",
+                    help="the configuration (default: [tool.nedyn.check] of ./pyproject.toml, if it has one)")
     ck.add_argument("--engines", metavar="NAME[,NAME...]", help=", ".join(registry.names()))
     ck.add_argument("--base", choices=("fixed", "floating"),
                     help="the models' base: fixed (the default for models given), or floating (the root link a "
                          "free body; MODEL@floating says it for one model); without models, the default set has "
                          "both, the floating one for the mobile robots, and --base picks one of them")
-    ck.add_argument("--mode", choices=list(MODES), default="both")
-    ck.add_argument("--samples", type=int, default=8, help="random states of each kind per model (default 8)")
-    ck.add_argument("--seed", type=int, default=0)
+    ck.add_argument("--mode", choices=list(MODES), help="native, canonical or both (the default)")
+    ck.add_argument("--samples", type=int, help="random states of each kind per model (default 8)")
+    ck.add_argument("--seed", type=int, help="the seed of the states (default 0)")
     ck.add_argument("--jobs", type=int, default=1, help="engine processes run in parallel")
     ck.add_argument("--timeout", type=float, default=600.0,
                     help="seconds one engine may take on one model before it counts as hung (default 600)")
-    ck.add_argument("--json", metavar="FILE", help="write every record, the versions and the command line")
-    ck.add_argument("--report", metavar="DIR", help="write the HTML report")
-    ck.add_argument("--baseline", metavar="FILE", help="fail when a status or an error got worse than this")
-    ck.add_argument("--update-baseline", action="store_true", help="write the baseline instead of comparing")
+    ck.add_argument("--shard", metavar="K/N", help="check only the K-th of N deterministic shares of the models "
+                    "(combine the shards' JSON files with nedyn merge)")
+    add_output_arguments(ck)
     ck.add_argument("--strict", action="store_true",
                     help="fail the gate also when an engine crashed, hung or failed (they are 'unsupported' otherwise)")
+
+
+def add_output_arguments(parser: argparse.ArgumentParser) -> None:
+    """The outputs of a check, shared by ``nedyn check`` and ``nedyn merge``."""
+    parser.add_argument("--json", metavar="FILE", help="write every record, the versions and the command line")
+    parser.add_argument("--report", metavar="DIR", help="write the HTML report")
+    parser.add_argument("--junit", metavar="FILE", help="write a JUnit XML file: one testcase per record")
+    parser.add_argument("--summary-md", metavar="FILE",
+                        help="write a Markdown summary (for a CI step summary or a pull-request comment)")
+    parser.add_argument("--baseline", metavar="FILE",
+                        help="fail when a status or an error got worse than this (default: the configured "
+                             "baseline, when the configured model set is checked)")
+    parser.add_argument("--update-baseline", action="store_true", help="write the baseline instead of comparing")
+    parser.add_argument("--error-growth", type=float, metavar="X",
+                        help="an error that grew more than X times is a regression (default: the configured "
+                             "error_growth, else 10)")
 
 
 def check_command(subparsers):
@@ -47,6 +70,15 @@ def check_command(subparsers):
     add_check_arguments(subparsers.add_parser(
         "check", help="cross-check nedyn against the reference engines (the release gate)"))
     return check
+
+
+def merge_command(subparsers):
+    """Entry point: add ``nedyn merge PARTS... [outputs]``; returns its handler."""
+    mg = subparsers.add_parser("merge", help="combine the JSON files of the shards of a check (--shard K/N) into one")
+    mg.add_argument("parts", metavar="PART.json", nargs="+", help="the JSON file of every shard")
+    add_output_arguments(mg)
+    mg.add_argument("--strict", action="store_true", help="fail the gate also on engine faults")
+    return merge
 
 
 def report_command(subparsers):
@@ -57,19 +89,37 @@ def report_command(subparsers):
     return report
 
 
+class Settings(NamedTuple):
+    """What a check runs with: the command line over the configuration over the defaults."""
+
+    engines: tuple
+    mode: str
+    samples: int
+    seed: int
+    config: "Config"
+    baseline: str | None        # the baseline to compare with (or to write, with --update-baseline)
+    growth: float
+    shard: tuple | None         # (k, n): the k-th of n shares of the models
+
+    def recorded(self) -> dict:
+        """The settings a JSON file keeps (so that a report or a merge can reproduce them)."""
+        return {"samples": self.samples, "engines": list(self.engines), "mode": self.mode,
+                "config": self.config.source}
+
+
 def check(args, argv: list) -> int:
     """Run the check described by parsed args; returns the exit status. Bad input is one
     line on stderr and status 2; a fault inside the harness is not disguised as bad input."""
     import nedyn
 
     try:
-        engines, cases, old = _validated(args)
+        settings, cases, old = _validated(args)
     except (ValueError, nedyn.ModelError) as e:
         print(f"nedyn: error: {e}", file=sys.stderr)
         return 2
     try:
         with _terminated_as_interrupt():
-            return _run(args, argv, engines, cases, old)
+            return _run(args, argv, settings, cases, old)
     except BrokenPipeError:             # nedyn check | head
         sys.stderr.close()
         return 0
@@ -98,34 +148,78 @@ def _terminated_as_interrupt():
 
 
 def _validated(args) -> tuple:
-    """The engines, the cases (each model read once, here) and the baseline to compare with
-    (None), every output path checked first: ValueError/ModelError before any work."""
-    from . import baseline, files
+    """The settings, the cases (each model read once, here) and the baseline to compare
+    with (None), every output path checked first: ValueError/ModelError before any work."""
+    from . import config as configuration
     from .cases import build_case, default_cases, unique_labels
 
-    engines = _engines(args.engines)
-    if args.samples < 1 or args.jobs < 1:
+    config = configuration.load(args.config)
+    engines = _engines(args.engines if args.engines is not None else
+                       (",".join(config.engines) if config.engines else None))
+    mode = args.mode or config.mode or "both"
+    samples = args.samples if args.samples is not None else (config.samples or 8)
+    seed = args.seed if args.seed is not None else (config.seed or 0)
+    growth = args.error_growth if args.error_growth is not None else config.error_growth
+    if samples < 1 or args.jobs < 1:
         raise ValueError("--samples and --jobs must be at least 1")
+    if seed < 0:
+        raise ValueError("--seed must be at least 0")
     if not args.timeout > 0:
         raise ValueError("--timeout must be positive")
-    if args.update_baseline and not args.baseline:
-        raise ValueError("--update-baseline needs --baseline FILE")
-    if args.json:
-        files.check_file_target(args.json, "--json")
+    if not growth > 1:
+        raise ValueError(f"--error-growth {growth:g}: must be more than 1")
+    shard = _shard(args.shard)
+    # the configured baseline is the configured model set's: not that of models named here
+    settings = Settings(engines, mode, samples, seed, config,
+                        args.baseline or (config.baseline if not args.models else None), growth, shard)
+    old = _outputs_checked(args, settings)
+    if args.models:
+        cases = unique_labels([build_case(m, samples, seed, args.base or "fixed") for m in args.models])
+    else:
+        base = args.base or config.base
+        cases = [c for c in default_cases(samples, seed, (base,) if base else ("fixed", "floating"))
+                 if config.selects(c.label, c.card)]
+        if not cases:
+            raise ValueError(f"{config.source}: the configured models {list(config.models)} "
+                             f"(exclude {list(config.exclude)}) select no model")
+    if shard is not None:
+        k, n = shard
+        cases = cases[k - 1::n]
+    return settings, cases, old
+
+
+def _outputs_checked(args, settings: Settings):
+    """Check every output path before any work; the baseline to compare with, read, or None."""
+    from . import baseline, files
+
+    if args.update_baseline and not settings.baseline:
+        raise ValueError("--update-baseline needs --baseline FILE (or a configured baseline)")
+    for path, option in ((args.json, "--json"), (args.junit, "--junit"), (args.summary_md, "--summary-md")):
+        if path:
+            files.check_file_target(path, option)
     if args.report:
         files.check_folder_target(args.report, "--report")
-    old = None
-    if args.baseline and args.update_baseline:
-        files.check_file_target(args.baseline, "--baseline")
-    elif args.baseline:
-        if not os.path.isfile(args.baseline):
-            raise ValueError(f"--baseline {args.baseline}: no such file (write one with --update-baseline)")
-        old = baseline.read_baseline(args.baseline)
-    if not args.models:
-        bases = (args.base,) if args.base else ("fixed", "floating")
-        return engines, default_cases(args.samples, args.seed, bases), old
-    return engines, unique_labels([build_case(m, args.samples, args.seed, args.base or "fixed")
-                                   for m in args.models]), old
+    if settings.baseline and args.update_baseline:
+        files.check_file_target(settings.baseline, "--baseline")
+        return None
+    if settings.baseline:
+        if not os.path.isfile(settings.baseline):
+            raise ValueError(f"--baseline {settings.baseline}: no such file (write one with --update-baseline)")
+        return baseline.read_baseline(settings.baseline)
+    return None
+
+
+def _shard(option: str | None):
+    """(k, n) of --shard K/N, 1 <= k <= n, or None."""
+    if option is None:
+        return None
+    try:
+        k, n = (int(x) for x in option.split("/"))
+    except ValueError:
+        raise ValueError(f"--shard {option!r}: write it K/N, e.g. 2/4") from None
+    if not 1 <= k <= n:
+        raise ValueError(f"--shard {option!r}: K must be between 1 and N")
+    return k, n
 
 
 def _engines(option: str | None) -> tuple:
@@ -151,31 +245,139 @@ def _engines(option: str | None) -> tuple:
     return engines
 
 
-def _run(args, argv: list, engines: tuple, cases: list, old) -> int:
-    from . import baseline, files, output
+def _run(args, argv: list, settings: Settings, cases: list, old) -> int:
     from .run import run
 
-    results = run(cases, engines, MODES[args.mode], args.jobs, progress=sys.stderr.isatty(), timeout=args.timeout)
-    print(output.summary(results, strict=args.strict))
-    command = ["nedyn"] + argv
-    json_text = output.to_json(results, command, args.seed) if args.json else None
+    results = run(cases, settings.engines, MODES[settings.mode], args.jobs, progress=sys.stderr.isatty(),
+                  timeout=args.timeout, config=settings.config)
+    shard = None
+    if settings.shard is not None:
+        shard = {"index": settings.shard[0], "count": settings.shard[1], "models": [r.model for r in results]}
+    return emit(results, args, ["nedyn"] + argv, settings, old, shard=shard)
+
+
+def emit(results, args, command: list, settings: Settings, old, shard: dict | None = None,
+         recorded_versions: dict | None = None) -> int:
+    """Print the summary, write the outputs args asks for, compare with or write the
+    baseline; returns the exit status (``nedyn check`` and ``nedyn merge``)."""
+    from . import baseline, ci, files, output
+
+    print(output.summary(results, strict=args.strict, config=settings.config))
+    json_text = output.to_json(results, command, settings.seed, settings.recorded(), shard, recorded_versions) \
+        if args.json else None
+    comparison = None
+    if settings.baseline and args.update_baseline:
+        files.write_atomically(settings.baseline, baseline.baseline_of(results, settings.samples, settings.seed))
+        print(f"baseline written: {settings.baseline}")
+    elif old is not None:
+        comparison = baseline.compare(results, old, settings.growth, settings.samples, settings.seed)
+        print("\n".join(comparison.lines()))
     inside = args.json and args.report and _inside(args.json, args.report)
     if args.json and not inside:
         files.write_atomically(args.json, json_text)
     if args.report:
         from .report import write_report
         extra = {os.path.relpath(os.path.abspath(args.json), os.path.abspath(args.report)): json_text} if inside else {}
-        print(f"report: {write_report(results, args.report, command, extra, jobs=args.jobs)}")
+        print(f"report: {write_report(results, args.report, command, extra, jobs=args.jobs, comparison=comparison)}")
+    if args.junit:
+        files.write_atomically(args.junit, ci.junit(results, comparison))
+    if args.summary_md:
+        files.write_atomically(args.summary_md, ci.summary_markdown(results, command, comparison, args.report,
+                                                                    args.summary_md, strict=args.strict))
     failed = output.fails_gate(results, strict=args.strict)
-    regressed = []
-    if args.baseline and args.update_baseline:
-        files.write_atomically(args.baseline, baseline.baseline_of(results))
-        print(f"baseline written: {args.baseline}")
-    elif old is not None:
-        comparison = baseline.compare(results, old)
-        regressed = comparison.regressed
-        print("\n".join(comparison.lines()))
-    return 1 if failed or regressed else 0
+    return 1 if failed or (comparison is not None and comparison.regressed) else 0
+
+
+#: the options whose values name outputs: a merged command line takes the merge's
+OUTPUT_OPTIONS = ("--json", "--report", "--junit", "--summary-md", "--baseline", "--error-growth")
+
+
+def merge(args, argv: list) -> int:
+    """Combine the shards' JSON files into the result of the unsharded check: the same
+    records in the same order, so the same JSON file byte for byte (its command line is
+    the shards' without --shard and with this command's outputs), then the same outputs
+    and the same gate as ``nedyn check``."""
+    from . import config as configuration
+    from . import output
+    from .report import results_from_json
+
+    try:
+        docs = _shards(args.parts)
+        first = docs[0]
+        command = _unsharded_command(first["command"], argv)
+        recorded = first.get("settings") or {}
+        settings = Settings(tuple(recorded.get("engines") or ()), recorded.get("mode") or "both",
+                            recorded.get("samples") or 8, first["seed"], configuration.Config(), args.baseline,
+                            args.error_growth or configuration.ERROR_GROWTH, None)
+        old = _outputs_checked(args, settings)
+        parts = [(doc, doc["shard"]["models"]) for doc in docs]
+        order = [m[k] for k in range(max(len(m) for _, m in parts)) for _, m in parts if k < len(m)]  # round robin
+        by_label = {}
+        for doc, _ in parts:
+            for label, model in doc["models"].items():
+                by_label[label] = (model, [r for r in doc["records"] if r.model == label])
+        from .run import ModelResult
+
+        merged = [ModelResult(label, by_label[label][1], by_label[label][0]["lint"], by_label[label][0]["card"])
+                  for label in order]
+        text = output.to_json(merged, command, first["seed"], first.get("settings"), None, first["versions"])
+        results, _ = results_from_json(text, "the merged shards")          # each model read again, for figures
+    except ValueError as e:
+        print(f"nedyn: error: {e}", file=sys.stderr)
+        return 2
+    return emit(results, args, command, settings, old, recorded_versions=first["versions"])
+
+
+def _shards(paths: list) -> list:
+    """The shards' JSON documents, ordered by their index, checked to be one whole check."""
+    from . import output
+
+    docs = []
+    for path in paths:
+        try:
+            with open(path) as f:
+                doc = output.from_json(f.read(), path)
+        except OSError as e:
+            raise ValueError(f"{path}: cannot read: {e.strerror}") from None
+        if not isinstance(doc.get("shard"), dict):
+            raise ValueError(f"{path}: not the JSON of a shard (nedyn check --shard K/N --json FILE)")
+        docs.append(doc)
+    docs.sort(key=lambda d: d["shard"]["index"])
+    count = docs[0]["shard"]["count"]
+    indices = [d["shard"]["index"] for d in docs]
+    if indices != list(range(1, count + 1)) or any(d["shard"]["count"] != count for d in docs):
+        raise ValueError(f"the parts are shards {indices} of {sorted({d['shard']['count'] for d in docs})}: "
+                         f"give every shard of one check once (1 to {count})")
+    for d, path in zip(docs[1:], paths[1:]):
+        for key in ("seed", "versions", "settings"):
+            if d.get(key) != docs[0].get(key):
+                raise ValueError(f"the shards differ in their {key}: they are not shards of one check")
+        if _unsharded_command(d["command"], []) != _unsharded_command(docs[0]["command"], []):
+            raise ValueError(f"the shards were run with other options: {d['command']} and {docs[0]['command']}")
+    return docs
+
+
+def _unsharded_command(command: list, merge_argv: list) -> list:
+    """The shard's command line without --shard and its outputs, with the merge's outputs."""
+    outputs = (*OUTPUT_OPTIONS, "--update-baseline")
+    kept = [w for piece in _pieces(command) if piece[0].split("=", 1)[0] not in ("--shard", *outputs) for w in piece]
+    given = [w for piece in _pieces(merge_argv) if piece[0].split("=", 1)[0] in outputs for w in piece]
+    return kept + given
+
+
+#: options that take no value
+_FLAGS = ("--update-baseline", "--strict")
+
+
+def _pieces(words: list) -> list:
+    """The words of a command line in pieces: an option with its value ("--json F"), or one word."""
+    pieces, k = [], 0
+    while k < len(words):
+        word = words[k]
+        takes_value = word.startswith("--") and "=" not in word and word not in _FLAGS and k + 1 < len(words)
+        pieces.append(words[k:k + 2] if takes_value else [word])
+        k += 2 if takes_value else 1
+    return pieces
 
 
 def _inside(path: str, folder: str) -> bool:

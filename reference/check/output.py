@@ -15,11 +15,16 @@ from nedyn.catalogue import ERD
 
 from .. import registry
 from .compare import IDENTITY_ENGINE, UNDEFINED, Record
+from .config import BUDGET_OVERRIDE, accepted, stale
 from .verdict import GATE_FAILS, STATUSES, UNEXPLAINED
 
-#: the version of the JSON layout: 2 added this field, 3 each model card's file and sha256
-#: (the records are as in 1)
-FORMAT_VERSION = 3
+#: the version of the JSON layout (schema: ``reference/check/schema/check.schema.json``): 2
+#: added this field, 3 each model card's file and sha256, 4 the cards' tags, the run's
+#: settings (samples, engines, mode, config) and a shard's place; the records are as in 1.
+#: Older files are read (what they lack is taken from the recorded command line); newer
+#: ones are refused, naming both versions.
+FORMAT_VERSION = 4
+READS = (1, 2, 3, 4)
 
 
 def versions() -> dict:
@@ -47,16 +52,24 @@ def records_of(results) -> list:
     return [r for result in results for r in result.records]
 
 
-def to_json(results, command: list, seed: int) -> str:
-    """All records, lint, versions, the command line and the seed: same inputs, same text."""
+def to_json(results, command: list, seed: int, settings: dict | None = None, shard: dict | None = None,
+            recorded_versions: dict | None = None) -> str:
+    """All records, lint, versions, the command line, the seed and the settings (samples,
+    engines, mode, config; ``cli.Settings.recorded``), and a shard's place among the
+    others: same inputs, same text. recorded_versions: those of the runs merged (default:
+    this installation's)."""
     doc = {
         "format_version": FORMAT_VERSION,
         "command": command,
         "seed": seed,
-        "versions": versions(),
+        "versions": recorded_versions or versions(),
         "models": {r.model: {"card": r.card, "lint": r.lint} for r in results},
         "records": [record_fields(r) for r in records_of(results)],
     }
+    if settings is not None:
+        doc["settings"] = settings
+    if shard is not None:
+        doc["shard"] = shard
     return json.dumps(doc, indent=1, sort_keys=True) + "\n"
 
 
@@ -71,6 +84,10 @@ def from_json(text: str, where: str = "the JSON file") -> dict:
         raise ValueError(f"{where} is not the JSON of nedyn check ({type(e).__name__}: {e})") from None
     if not (isinstance(models, dict) and isinstance(seed, int) and isinstance(command, list)):
         raise ValueError(f"{where} is not the JSON of nedyn check (models, seed or command of the wrong type)")
+    version = doc.get("format_version", 1)
+    if version not in READS:
+        raise ValueError(f"{where}: format_version {version!r}, written by a newer nedyn; this one reads "
+                         f"{', '.join(map(str, READS))}")
     return doc
 
 
@@ -131,13 +148,19 @@ def faults(results) -> list:
     return [(m, e, why) for (m, e), why in seen.items()]
 
 
+def gate_failures(results) -> list:
+    """The records that fail the gate: a failing status (``GATE_FAILS``) that the
+    configuration does not accept."""
+    return [r for r in records_of(results) if r.status in GATE_FAILS and not accepted(r)]
+
+
 def fails_gate(results, strict: bool = False) -> bool:
-    """Whether the run fails the gate: a record with a failing status (``GATE_FAILS``), or,
-    with strict, an engine process that crashed, hung or failed."""
-    return any(r.status in GATE_FAILS for r in records_of(results)) or (strict and bool(faults(results)))
+    """Whether the run fails the gate: a record in ``gate_failures``, or, with strict, an
+    engine process that crashed, hung or failed."""
+    return bool(gate_failures(results)) or (strict and bool(faults(results)))
 
 
-def summary(results, strict: bool = False) -> str:
+def summary(results, strict: bool = False, config=None) -> str:
     """One screen: counts by status, then every record that is not 'agree' or 'unsupported',
     unexplained ones first."""
     records = records_of(results)
@@ -160,7 +183,8 @@ def summary(results, strict: bool = False) -> str:
     width = max((len(r.status) for r in findings[:20]), default=0)
     for r in findings[:20]:
         lines.append(f"  {r.status:<{width}} {r.key}: {r.max_rel_err:.2e} (budget {r.budget:.0e}) at "
-                     f"{r.worst_state}, joint {r.worst_joint}; cause: {r.cause}")
+                     f"{r.worst_state}, joint {r.worst_joint}; cause: {r.cause}"
+                     + ("; accepted" if accepted(r) else ""))
     if len(findings) > 20:
         lines.append(f"  ... and {len(findings) - 20} more (see --json or --report)")
     worst = max((r for r in records if r.status == "agree" and r.engine != IDENTITY_ENGINE),
@@ -168,6 +192,15 @@ def summary(results, strict: bool = False) -> str:
     if worst is not None:
         lines.append(f"  closest to its budget: {worst.key} {worst.max_rel_err:.2e} (budget {worst.budget:.0e})")
     lines += witness_lines(results)
+    taken = [r for r in records if accepted(r)]
+    if taken or (config is not None and config.accepted):
+        lines.append(f"  accepted disagreements ({config.source if config else 'the configuration'}): "
+                     f"{len(taken)} records; they fail no gate")
+    lines += [f"  stale accepted disagreement: {rule} matches no record of this run ({rule.reason})"
+              for rule in stale(config, records)]
+    overridden = sum(BUDGET_OVERRIDE in (r.evidence or {}) for r in records)
+    if overridden:
+        lines.append(f"  budgets overridden by the configuration: {overridden} records")
     lint = sum(len(r.lint) for r in results)
     lines.append(f"  lint: {lint} warnings on {sum(bool(r.lint) for r in results)} models")
     return "\n".join(lines)

@@ -56,6 +56,12 @@ def _matrix_cell(records: list) -> dict:
             "title": f"{worst.status}; worst error / budget = {ratio:.2g}"}
 
 
+def _budget_fraction(record) -> float:
+    """The record's error as a fraction of its budget; inf for an error that is not finite."""
+    fraction = record.max_rel_err / record.budget
+    return fraction if np.isfinite(fraction) else np.inf
+
+
 def _in_table_order(quantities) -> list:
     """The quantities as ``nedyn.quantities`` lists them, then nedyn's identities as
     ``SELF_CHECKS`` does, then any other (a JSON from another version) by name."""
@@ -230,7 +236,8 @@ def results_from_json(text: str, where: str) -> tuple:
     if args is None:
         raise ValueError(f"{where}: cannot read the samples from the recorded command {command}: it is not a "
                          "'nedyn check' command line")
-    samples = args.samples
+    # format 4 records the samples the run used (a configuration may have set them)
+    samples = (doc.get("settings") or {}).get("samples") or args.samples or 8
     from nedyn.catalogue import catalogue
 
     order = list(args.models or catalogue())       # the run's order: as given, or the catalogue's
@@ -248,20 +255,21 @@ def results_from_json(text: str, where: str) -> tuple:
     return results, command
 
 
-def write_report(results, folder: str, command: list, extra: dict | None = None, jobs: int = 1) -> str:
+def write_report(results, folder: str, command: list, extra: dict | None = None, jobs: int = 1,
+                 comparison=None) -> str:
     """Write the report of the results (``run.ModelResult``, each with its case) into folder,
     replacing it whole (``files.replaced_folder``: readers see the old report or the new
     one, never a mix, and no stale page of another run stays); extra maps file names to
     texts written into it too (the check's JSON, when it goes inside the report). The
     figures are drawn by jobs processes. Returns the path of its index."""
     with files.replaced_folder(folder) as fresh:
-        _write_pages(results, fresh, command, folder, jobs)
+        _write_pages(results, fresh, command, folder, jobs, comparison)
         for name, text in (extra or {}).items():
             _write(fresh, name, text)
     return os.path.join(folder, "index.html")
 
 
-def _write_pages(results, folder: str, command: list, final: str, jobs: int) -> None:
+def _write_pages(results, folder: str, command: list, final: str, jobs: int, comparison=None) -> None:
     """Every page and figure of the report into folder (to be renamed final)."""
     import jinja2
     import markupsafe
@@ -282,8 +290,7 @@ def _write_pages(results, folder: str, command: list, final: str, jobs: int) -> 
     by_quantity = {res.model: {q: _matrix_cell([r for r in res.records if r.quantity == q]) for q in quantity_columns}
                    for res in results}
     findings = sorted((r for r in records if r.status not in ("agree", UNSUPPORTED)),
-                      key=lambda r: (r.cause != UNEXPLAINED, r.status not in GATE_FAILS, STATUS_ORDER.index(r.status),
-                                     r.key))
+                      key=lambda r: (r.cause != UNEXPLAINED, r.status not in GATE_FAILS, -_budget_fraction(r), r.key))
     counts = {s: sum(r.status == s for r in records) for s in STATUSES}
     witness_cells = {res.model: {q: _witness_cell(engines) for q, engines in output.witnesses(res).items()}
                      for res in results if res.records}
@@ -291,7 +298,8 @@ def _write_pages(results, folder: str, command: list, final: str, jobs: int) -> 
         results=results, total=len(records), counts=counts, lint=sum(len(r.lint) for r in results),
         command=shlex.join(command), findings=findings, columns=columns, matrix=matrix, page=page,
         quantity_columns=quantity_columns, by_quantity=by_quantity, versions=versions,
-        witness_cells=witness_cells, witness_columns=[q for q in quantity_columns if q in QUANTITIES]))
+        witness_cells=witness_cells, witness_columns=[q for q in quantity_columns if q in QUANTITIES],
+        comparison=comparison))
     quantities = quantity_columns
     figures = _all_figures(results, folder, {m: name[len("model-"):-len(".html")] for m, name in page.items()}, jobs)
     for result in results:
@@ -319,7 +327,7 @@ def _reproduce(result, command: list, folder: str) -> str:
     argv = ["nedyn", "check", result.card["spec"]]
     if args is not None and args.engines:
         argv += ["--engines", args.engines]
-    if args is not None and args.mode != "both":
+    if args is not None and args.mode not in (None, "both"):
         argv += ["--mode", args.mode]
     argv += ["--samples", str(result.case.samples), "--seed", str(result.case.seed),
              "--report", f"{os.path.normpath(folder)}-{_slug(result.model)}"]

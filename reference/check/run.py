@@ -23,6 +23,7 @@ from .. import registry
 from ..base import Unsupported, variant
 from .cases import Case
 from .compare import Record, compare, self_checks
+from .config import with_acceptance, with_budgets
 from .verdict import ablations, decide
 
 
@@ -113,21 +114,22 @@ def _unsupported(label: str, engine, modes: tuple, reason: str) -> list:
                    compared_with=engine.compared_with) for mode in modes if mode in engine.modes for q in QUANTITIES]
 
 
-def _result(case: Case, engine_records_by_engine: list) -> ModelResult:
-    """Decide the statuses of a case's records and wrap them with the model's card and lint."""
+def _result(case: Case, engine_records_by_engine: list, config=None) -> ModelResult:
+    """Decide the statuses of a case's records (with the configured budgets; the accepted
+    disagreements marked after) and wrap them with the model's card and lint."""
     records = [_lean(r) for r in self_checks(case.robot, case.states, case.label)]
     for found in engine_records_by_engine:
         records += found
     by_quantity = {}
-    for r in records:
+    for r in with_budgets(records, config):
         by_quantity.setdefault(r.quantity, []).append(r)
-    records = [r for group in by_quantity.values() for r in decide(group)]
+    records = with_acceptance([r for group in by_quantity.values() for r in decide(group)], config)
     return ModelResult(case.label, sorted(records, key=lambda r: r.key), case.lint, case.card, case)
 
 
-def check_case(case: Case, engines: tuple, modes: tuple) -> ModelResult:
+def check_case(case: Case, engines: tuple, modes: tuple, config=None) -> ModelResult:
     """Every comparison of one case, in this process (see run() for the isolated way)."""
-    return _result(case, [engine_records(case, e, modes) for e in engines])
+    return _result(case, [engine_records(case, e, modes) for e in engines], config)
 
 
 # seconds a process that has sent its records may take to exit (a thread it left behind
@@ -272,7 +274,7 @@ def _preload(engines: tuple, cases: list) -> None:
 
 
 def run(cases: list, engines: tuple | None = None, modes: tuple = ("native", "canonical"), jobs: int = 1,
-        progress: bool = False, timeout: float = 600.0) -> list:
+        progress: bool = False, timeout: float = 600.0, config=None) -> list:
     """Check the cases (``cases.build_case``); returns one ModelResult per case, in the order given.
 
     engines: registered engine names (default: every registered engine). Each engine runs
@@ -280,6 +282,7 @@ def run(cases: list, engines: tuple | None = None, modes: tuple = ("native", "ca
     fault or a hang costs only that engine's records, as 'unsupported' with the reason),
     at most jobs processes at a time, each within timeout seconds; an engine that refuses
     the case in every mode by ``Engine.refusal`` gets its records here, without a process.
+    config (``config.Config``): its budgets and accepted disagreements.
     """
     engines = registry.names() if engines is None else tuple(engines)
     tasks = [(case, e, tuple(modes)) for case in cases for e in engines]
@@ -298,7 +301,8 @@ def run(cases: list, engines: tuple | None = None, modes: tuple = ("native", "ca
             outcomes[k] = outcome
     finally:
         gc.unfreeze()
-    results = [_result(case, [_records_of(o, t) for o, t in zip(outcomes, tasks) if t[0] is case]) for case in cases]
+    results = [_result(case, [_records_of(o, t) for o, t in zip(outcomes, tasks) if t[0] is case], config)
+               for case in cases]
     if progress:
         sys.stderr.write("\n")
     return results

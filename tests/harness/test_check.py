@@ -10,6 +10,7 @@ import pytest
 
 import nedyn
 from nedyn.cli import main
+from reference.check import output
 
 FAST = ["--engines", "pinocchio,rtb,published", "--samples", "2"]
 
@@ -160,7 +161,7 @@ def test_the_report_is_rebuilt_from_the_json_alone(tmp_path):
     first, again, out = tmp_path / "first", tmp_path / "again", tmp_path / "check.json"
     run = run_check("planar2r", "bolt", *FAST, "--report", str(first), "--json", str(out))
     assert run.returncode == 0, run.stdout + run.stderr
-    assert json.loads(out.read_text())["format_version"] == 3
+    assert json.loads(out.read_text())["format_version"] == output.FORMAT_VERSION
     rebuilt = subprocess.run([sys.executable, "-m", "nedyn", "report", str(out), "--out", str(again)],
                              capture_output=True, text=True)
     assert rebuilt.returncode == 0, rebuilt.stderr

@@ -4,8 +4,9 @@ with an id that carries the model, engine, mode and quantity, so that
 
 A test fails when its record fails the gate (`nedyn-fails`, `witnesses-disagree`,
 `not-published-model`: reference.check.verdict.GATE_FAILS); an engine outlier is a finding about the
-engine and passes (the summary and the report show it); `unsupported` passes with its
-reason."""
+engine and passes (the summary and the report show it); `unsupported` is skipped with its
+reason. Each test carries the record's status, errors and cause as properties (pytest
+--junitxml writes them beside the test)."""
 
 import pytest
 
@@ -39,11 +40,13 @@ def _records(label: str) -> dict:
 
 
 @pytest.mark.parametrize("model,engine,mode,quantity", _ids(), ids=lambda x: x)
-def test_gate(model, engine, mode, quantity):
+def test_gate(model, engine, mode, quantity, record_property):
     record = _records(model)[engine, mode, quantity]
+    for name in ("status", "max_rel_err", "max_abs_err", "budget", "worst_state", "worst_joint", "cause"):
+        record_property(name, getattr(record, name))          # in --junitxml, beside the test
     if record.status == "unsupported":
         assert record.cause, "an unsupported comparison must say why"
-        return
+        pytest.skip(record.cause)
     assert record.status not in GATE_FAILS, (
         f"{record.status} {record.key}: {record.max_rel_err:.2e} > {record.budget:.0e} at {record.worst_state}, "
         f"joint {record.worst_joint}; {record.cause}; {record.evidence}")
