@@ -38,6 +38,7 @@ def test_the_library_runs_without_the_harness_loaded():
     assert run.stdout.strip() == "[]"
 
 
-def test_check_and_report_are_plugins_of_the_command_line():
+def test_check_report_and_merge_are_plugins_of_the_command_line():
     entries = {e.name: e.value for e in importlib.metadata.entry_points(group="nedyn.commands")}
-    assert entries == {"check": "reference.check.cli:check_command", "report": "reference.check.cli:report_command"}
+    assert entries == {"check": "reference.check.cli:check_command", "report": "reference.check.cli:report_command",
+                       "merge": "reference.check.cli:merge_command"}
