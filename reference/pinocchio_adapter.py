@@ -229,7 +229,10 @@ class PinocchioInstance(Instance):
             models, datas = pin.StdVec_RigidConstraintModel(), pin.StdVec_RigidConstraintData()
             models.append(constraint)
             datas.append(constraint.createData())
-            pin.initConstraintDynamics(self.model, self.data, models, datas)
+            try:
+                pin.initConstraintDynamics(self.model, self.data, models, datas)
+            except TypeError:           # Pinocchio 3 takes no datas (Boost.Python's ArgumentError)
+                pin.initConstraintDynamics(self.model, self.data, models)
             cache[name] = models, datas
         return cache[name]
 
