@@ -243,7 +243,8 @@ def _engines(option: str | None) -> tuple:
         problem = registry.engine_class(name).import_problem()
         if problem:
             raise ValueError(f"engine {name!r} cannot be imported ({problem}): the installation is broken; "
-                             f"reinstall it (pip install -e \".[engines]\") or leave it out with --engines")
+                             "reinstall it (pip install -e \".[engines]\" -c constraints/pinned.txt) or leave it out "
+                             "with --engines")
     return engines
 
 
