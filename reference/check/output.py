@@ -78,16 +78,19 @@ def from_json(text: str, where: str = "the JSON file") -> dict:
     lint), "records" (Record)}. Raises ValueError naming what is wrong."""
     try:
         doc = json.loads(text)
+    except ValueError as e:
+        raise ValueError(f"{where} is not the JSON of nedyn check (not JSON: {e})") from None
+    version = doc.get("format_version", 1) if isinstance(doc, dict) else None
+    if isinstance(version, int) and version not in READS:         # before its records, whose fields may differ
+        raise ValueError(f"{where}: format_version {version}, written by a newer nedyn; this one reads "
+                         f"{', '.join(map(str, READS))}")
+    try:
         doc["records"] = [Record(**r) for r in doc["records"]]
         models, seed, command = doc["models"], doc["seed"], doc["command"]
     except (ValueError, KeyError, TypeError) as e:
         raise ValueError(f"{where} is not the JSON of nedyn check ({type(e).__name__}: {e})") from None
     if not (isinstance(models, dict) and isinstance(seed, int) and isinstance(command, list)):
         raise ValueError(f"{where} is not the JSON of nedyn check (models, seed or command of the wrong type)")
-    version = doc.get("format_version", 1)
-    if version not in READS:
-        raise ValueError(f"{where}: format_version {version!r}, written by a newer nedyn; this one reads "
-                         f"{', '.join(map(str, READS))}")
     return doc
 
 

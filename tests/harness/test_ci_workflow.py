@@ -247,6 +247,7 @@ def test_a_json_of_a_newer_format_is_refused_by_report(tmp_path, capsys):
     assert check(capsys, "planar2r", "--engines", "pinocchio", "--samples", "2", "--json", str(js))[0] == 0
     doc = json.loads(js.read_text())
     doc["format_version"] = 99
+    doc["records"][0]["a_field_of_format_99"] = 1          # the version is said first, not the field
     js.write_text(json.dumps(doc))
     status = main(["report", str(js), "--out", str(tmp_path / "r")])
     err = capsys.readouterr().err
