@@ -41,6 +41,8 @@ import tomllib
 from .verdict import GATE_FAILS
 
 MODES = ("native", "canonical", "both")
+#: the tags a model card has (``tags``)
+TAGS = ("dh", "urdf", "chain", "tree", "prismatic", "fixed", "floating")
 #: a regression: an error that grew this many times (and past GROWTH_FLOOR of its budget)
 ERROR_GROWTH = 10.0
 #: errors below this fraction of the budget are rounding: their growth is no regression
@@ -165,6 +167,9 @@ def _config(table, where: str) -> Config:
             value = table[key]
             if not (isinstance(value, list) and all(isinstance(x, str) and x for x in value)):
                 raise bad(key, value, "a list of names")
+            unknown_tags = [x for x in value if x.startswith("tag:") and x[4:] not in TAGS] if key != "engines" else []
+            if unknown_tags:
+                raise bad(key, value, f"no tag {unknown_tags[0][4:]!r} (tags: {', '.join(TAGS)})")
             out[key] = tuple(value)
     if "mode" in table and table["mode"] not in MODES:
         raise bad("mode", table["mode"], f"one of {', '.join(MODES)}")
