@@ -40,6 +40,7 @@ def merge(args, argv: list) -> int:
                   for label in order]
         text = output.to_json(merged, command, first["seed"], first.get("settings"), None, first["versions"])
         results, _ = results_from_json(text, "the merged shards")          # each model read again, for figures
+        results.sort(key=lambda r: order.index(r.model))                   # the unsharded run's order
     except ValueError as e:
         print(f"nedyn: error: {e}", file=sys.stderr)
         return 2
@@ -48,8 +49,6 @@ def merge(args, argv: list) -> int:
 
 def _shards(paths: list) -> list:
     """The shards' JSON documents, ordered by their index, checked to be one whole check."""
-    from . import output
-
     docs = []
     for path in paths:
         try:

@@ -251,8 +251,19 @@ def results_from_json(text: str, where: str) -> tuple:
         except (nedyn.ModelError, KeyError):
             case = None
         results.append(ModelResult(label, by_model.get(label, []), model["lint"], model["card"], case))
-    results.sort(key=lambda r: order.index(r.card.get("spec")) if r.card.get("spec") in order else len(order))
+    results.sort(key=lambda r: _run_position(r.card.get("spec"), order))
     return results, command
+
+
+def _run_position(spec, order: list) -> tuple:
+    """Where a model stood in the run: its place among the models given (or the catalogue),
+    a floating case right after its fixed one."""
+    from .cases import split_spec
+
+    if spec in order:
+        return order.index(spec), 0
+    name, base = split_spec(spec or "")
+    return (order.index(name) if name in order else len(order)), int(base == "floating")
 
 
 def write_report(results, folder: str, command: list, extra: dict | None = None, jobs: int = 1,

@@ -287,3 +287,15 @@ def test_merge_refuses_an_incomplete_set_of_shards(tmp_path, capsys, monkeypatch
                  "--json", "p1.json")[0] == 0
     status = main(["merge", "p1.json", "--json", "m.json"])
     assert status == 2 and "give every shard of one check once (1 to 2)" in capsys.readouterr().err
+
+
+def test_a_json_read_back_keeps_the_runs_order_floating_cases_after_their_fixed_ones():
+    """The default set runs each mobile robot fixed, then floating: a report rebuilt from the
+    JSON, and a merge, keep that order (the JSON's own table of models is sorted by name)."""
+    from nedyn.catalogue import catalogue
+    from reference.check.cases import default_cases
+    from reference.check.report import _run_position
+
+    labels = [c.spec for c in default_cases(1, 0)]
+    order = list(catalogue())
+    assert sorted(sorted(labels), key=lambda s: _run_position(s, order)) == labels
