@@ -23,7 +23,9 @@ def junit(results, comparison=None) -> str:
     """JUnit XML: a testsuite per model, a testcase per record (classname the model, name
     engine/mode/quantity). A record that fails the gate, or regressed against the baseline,
     is a failure with its numbers; an unsupported one is skipped with its reason; each
-    testcase carries status, errors, budget, worst state and cause as properties."""
+    testcase carries status, errors, budget, worst state and cause as properties. What
+    regressed without a record of this run (a record that vanished, a baseline that matches
+    nothing) is a failing testcase of the testsuite "baseline"."""
     regressed = {}
     for sentence in (comparison.regressed if comparison is not None else ()):
         key, _, what = sentence.partition(": ")
@@ -56,6 +58,18 @@ def junit(results, comparison=None) -> str:
             suite.set(key, str(value))
             totals[key] += value
         suite.set("errors", "0")
+    # what regressed without a record of this run (one that vanished, a baseline matching
+    # nothing): a failing testcase each, so that the JUnit file fails as the exit status does
+    keys = {r.key for r in records_of(results)}
+    orphans = [(key, what) for key, what in regressed.items() if key not in keys]
+    if orphans:
+        suite = ET.SubElement(root, "testsuite", name="baseline", tests=str(len(orphans)),
+                              failures=str(len(orphans)), skipped="0", errors="0")
+        for key, what in orphans:
+            case = ET.SubElement(suite, "testcase", classname="baseline", name=key)
+            ET.SubElement(case, "failure", message=f"{key}: {what}" if what else key, type="regressed")
+        totals["tests"] += len(orphans)
+        totals["failures"] += len(orphans)
     for key, value in totals.items():
         root.set(key, str(value))
     root.set("errors", "0")

@@ -222,10 +222,14 @@ def test_the_outputs_of_a_run_against_a_baseline(tmp_path, capsys):
     doc = json.loads(baseline.read_text())
     doc["records"]["planar2r/pinocchio/native/lost"] = {"status": "agree", "max_rel_err": 0.0, "budget": 1e-12}
     baseline.write_text(json.dumps(doc))
-    md = tmp_path / "s.md"
+    md, junit = tmp_path / "s.md", tmp_path / "j.xml"
     status, out, _ = check(capsys, "planar2r", "--engines", "pinocchio", "--samples", "2", "--baseline",
-                           str(baseline), "--summary-md", str(md), "--report", str(tmp_path / "r"))
+                           str(baseline), "--summary-md", str(md), "--report", str(tmp_path / "r"), "--junit",
+                           str(junit))
     assert status == 1 and "regressed: planar2r/pinocchio/native/lost: vanished" in out
+    root = ET.parse(junit).getroot()
+    vanished = root.find("./testsuite[@name='baseline']/testcase[@name='planar2r/pinocchio/native/lost']/failure")
+    assert vanished is not None and "vanished" in vanished.get("message") and root.get("failures") == "1"
     assert "### Since the baseline" in md.read_text() and "planar2r/pinocchio/native/lost: vanished" in md.read_text()
     page = (tmp_path / "r" / "index.html").read_text()
     assert "<h2>Since the baseline</h2>" in page and "planar2r/pinocchio/native/lost: vanished" in page
