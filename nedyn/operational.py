@@ -3,6 +3,8 @@ the toolbox's ``cinertia`` and ``inertia_x``), its inverse J M^-1 J^T, and where
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from . import dynamics, frames, states
@@ -12,35 +14,98 @@ from .robot import Robot
 SINGULAR = 1e-12
 
 
-def _mobility_factors(J, M):
-    """The SVD of B^T = L^-1 J^T (M = L L^T; J M^-1 J^T = B B^T) for states (k, 6, nv) and
-    (k, nv, nv) with M positive definite: (s (k, r), V (k, 6, r), small (k, r) the singular
-    values that count as zero, rank (k,)), r = min(6, nv)."""
-    L = np.linalg.cholesky(M)
+class _Factors(NamedTuple):
+    """B^T = L^-1 J^T (M = L L^T, so J M^-1 J^T = B B^T) and its SVD, for k states with M
+    positive definite: B (k, nv, 6); s (k, r) the singular values, V (k, 6, r), small (k, r)
+    those that count as zero, rank (k,); r = min(6, nv)."""
+
+    J: np.ndarray
+    M: np.ndarray
+    B: np.ndarray
+    s: np.ndarray
+    V: np.ndarray
+    small: np.ndarray
+    rank: np.ndarray
+
+
+def _factors(J, M) -> _Factors:
+    B = np.linalg.solve(np.linalg.cholesky(M), np.swapaxes(J, -1, -2))
     # its singular values decide the rank, squared they are the eigenvalues of J M^-1 J^T
     # (thresholds on them are on sqrt(SINGULAR)), and inverting through them loses cond(B)
     # digits where forming J M^-1 J^T would lose cond(B)^2
-    _, s, Vt = np.linalg.svd(np.linalg.solve(L, np.swapaxes(J, -1, -2)), full_matrices=False)
+    _, s, Vt = np.linalg.svd(B, full_matrices=False)
     small = s < np.sqrt(SINGULAR) * np.maximum(s[:, :1], np.finfo(float).tiny)
-    return s, np.swapaxes(Vt, -1, -2), small, s.shape[1] - small.sum(axis=1)
+    return _Factors(J, M, B, s, np.swapaxes(Vt, -1, -2), small, s.shape[1] - small.sum(axis=1))
 
 
-def _frame_terms(robot: Robot, q, frame):
-    """(lead, J (k, 6, nv), M (k, nv, nv), where M is positive definite (k,)), q flattened."""
+def _mobility(f: _Factors) -> np.ndarray:
+    """J M^-1 J^T = B^T B, (k, 6, 6)."""
+    return np.swapaxes(f.B, -1, -2) @ f.B
+
+
+def _inverse(f: _Factors) -> np.ndarray:
+    """Lambda (k, 6, 6): the pseudo-inverse through the SVD (singular values counted as
+    zero dropped); with six velocity coordinates and J regular, J^-T M J^-1, inverting J
+    only, as the toolbox's cinertia does."""
+    inverse_squares = np.where(f.small, 0.0, 1.0 / np.where(f.small, 1.0, f.s) ** 2)
+    Lambda = np.einsum("bij,bj,bkj->bik", f.V, inverse_squares, f.V)
+    full = f.rank == 6
+    if f.J.shape[-1] == 6 and full.any():
+        J_T = np.swapaxes(f.J[full], -1, -2)
+        left = np.linalg.solve(J_T, f.M[full])                       # J^-T M
+        Lambda[full] = np.swapaxes(np.linalg.solve(J_T, np.swapaxes(left, -1, -2)), -1, -2)
+    return 0.5 * (Lambda + np.swapaxes(Lambda, -1, -2))
+
+
+def _frame_factors(robot: Robot, q, frame):
+    """(lead, where M is positive definite (k,), the factors at those states), q flattened."""
     lead, (q,) = states.broadcast(robot, q=q)
     J = frames.jacobian(robot, q, frame)
     M = dynamics.inertia(robot, q)
-    return lead, J, M, dynamics.positive_definite(M)
+    regular = dynamics.positive_definite(M)
+    return lead, regular, (_factors(J[regular], M[regular]) if regular.any() else None)
+
+
+def _require_regular(robot: Robot, regular) -> None:
+    if not regular.all():
+        raise ValueError(f"robot {robot.name!r}: M(q) is not positive definite at state "
+                         f"{int(np.flatnonzero(~regular)[0])} (a joint that moves no mass): no Cartesian inertia")
+
+
+class CartesianTerms(NamedTuple):
+    """A frame's operational-space terms over states, from one evaluation of J and M:
+    defined (k,) where the Cartesian inertia exists (``where_defined``), and there (nan
+    elsewhere) Lambda (k, 6, 6) and J M^-1 J^T (k, 6, 6)."""
+
+    defined: np.ndarray
+    cartesian_inertia: np.ndarray
+    inverse_cartesian_inertia: np.ndarray
+
+
+def cartesian_terms(robot: Robot, q, frame: str | None = None) -> CartesianTerms:
+    """``where_defined``, ``cartesian_inertia`` and ``inverse_cartesian_inertia`` at once,
+    for q of shape (k, nq), the last two nan where the first is False (what the harness
+    compares: one evaluation of J and M instead of three)."""
+    lead, regular, f = _frame_factors(robot, q, frame)
+    k = regular.size
+    defined = regular.copy()
+    Lambda, A = np.full((k, 6, 6), np.nan), np.full((k, 6, 6), np.nan)
+    if f is not None:
+        defined[regular] = f.rank == 6
+        full = np.flatnonzero(regular)[f.rank == 6]
+        Lambda[full] = _inverse(f)[f.rank == 6]
+        A[full] = _mobility(f)[f.rank == 6]
+    return CartesianTerms(defined.reshape(lead), Lambda.reshape(lead + (6, 6)), A.reshape(lead + (6, 6)))
 
 
 def where_defined(robot: Robot, q, frame: str | None = None) -> np.ndarray:
     """Where the frame's Cartesian inertia exists, bool (...): M(q) positive definite
     (``nedyn.dynamics.positive_definite``) and J M^-1 J^T of rank 6 (its smallest eigenvalue at
     least 1e-12 times its largest), i.e. six independent directions move the frame."""
-    lead, J, M, regular = _frame_terms(robot, q, frame)
+    lead, regular, f = _frame_factors(robot, q, frame)
     defined = regular.copy()
-    if regular.any():
-        defined[regular] = _mobility_factors(J[regular], M[regular])[3] == 6
+    if f is not None:
+        defined[regular] = f.rank == 6
     return defined.reshape(lead)
 
 
@@ -50,16 +115,9 @@ def inverse_cartesian_inertia(robot: Robot, q, frame: str | None = None) -> np.n
     inertia, which must be positive definite (a ValueError names the first state where it
     is not). Symmetric positive semi-definite; the Cartesian inertia's inverse where that
     exists."""
-    lead, J, M, regular = _frame_terms(robot, q, frame)
+    lead, regular, f = _frame_factors(robot, q, frame)
     _require_regular(robot, regular)
-    B = np.linalg.solve(np.linalg.cholesky(M), np.swapaxes(J, -1, -2))         # L^-1 J^T
-    return (np.swapaxes(B, -1, -2) @ B).reshape(lead + (6, 6))
-
-
-def _require_regular(robot: Robot, regular) -> None:
-    if not regular.all():
-        raise ValueError(f"robot {robot.name!r}: M(q) is not positive definite at state "
-                         f"{int(np.flatnonzero(~regular)[0])} (a joint that moves no mass): no Cartesian inertia")
+    return _mobility(f).reshape(lead + (6, 6))
 
 
 def cartesian_inertia(robot: Robot, q, frame: str | None = None, singular: str = "raise") -> np.ndarray:
@@ -79,21 +137,11 @@ def cartesian_inertia(robot: Robot, q, frame: str | None = None, singular: str =
     velocity coordinates and J regular, as J^-T M J^-1."""
     if singular not in ("raise", "pinv"):
         raise ValueError(f"singular={singular!r}: choose 'raise' or 'pinv'")
-    lead, J, M, regular = _frame_terms(robot, q, frame)
+    lead, regular, f = _frame_factors(robot, q, frame)
     _require_regular(robot, regular)
-    s, V, small, rank = _mobility_factors(J, M)
-    if singular == "raise" and (rank < 6).any():
-        k = int(np.flatnonzero(rank < 6)[0])
+    if singular == "raise" and (f.rank < 6).any():
+        k = int(np.flatnonzero(f.rank < 6)[0])
         raise ValueError(f"robot {robot.name!r}, frame {frames.frame_body(robot, frame)[0]!r}: J M^-1 J^T is "
-                         f"singular at state {k} (rank {int(rank[k])} of 6: fewer than six independent directions "
+                         f"singular at state {k} (rank {int(f.rank[k])} of 6: fewer than six independent directions "
                          "move the frame); cartesian_inertia(..., singular='pinv') gives the pseudo-inverse")
-    inverse_squares = np.where(small, 0.0, 1.0 / np.where(small, 1.0, s) ** 2)
-    Lambda = np.einsum("bij,bj,bkj->bik", V, inverse_squares, V)
-    if robot.nv == 6:       # a square J: J^-T M J^-1 inverts J only, as the toolbox's cinertia does
-        full = rank == 6
-        if full.any():
-            J_T = np.swapaxes(J[full], -1, -2)
-            left = np.linalg.solve(J_T, M[full])                       # J^-T M
-            Lambda[full] = np.swapaxes(np.linalg.solve(J_T, np.swapaxes(left, -1, -2)), -1, -2)
-    Lambda = 0.5 * (Lambda + np.swapaxes(Lambda, -1, -2))
-    return Lambda.reshape(lead + (6, 6))
+    return _inverse(f).reshape(lead + (6, 6))

@@ -95,8 +95,8 @@ class Comparison(NamedTuple):
     not_checked: list   # baseline models this run did not check
     changed: list       # sentences: a model file, an engine version or the samples that changed
     regressed: list     # sentences: what got worse
-    improved: list = []     # sentences: what got better (--update-baseline takes them in)
-    accepted: list = []     # sentences: what got worse, but the configuration accepts
+    improved: tuple = ()    # sentences: what got better (--update-baseline takes them in)
+    accepted: tuple = ()    # sentences: what got worse, but the configuration accepts
 
     def lines(self) -> list:
         """What ``nedyn check --baseline`` prints."""

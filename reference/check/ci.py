@@ -119,7 +119,7 @@ def summary_markdown(results, command: list, comparison=None, report: str | None
         if regressed:
             lines += ["", "Regressed:", ""] + [f"- {_cell(r)}" for r in regressed[:LISTED]]
         outliers = [r for r in records if r.status == "engine-outlier" and any(
-            s.startswith(r.key + ": status") for s in comparison.regressed + comparison.accepted)]
+            s.startswith(r.key + ": status") for s in [*comparison.regressed, *comparison.accepted])]
         outliers += [r for r in records if r.status not in ("agree", "unsupported") and r.key in comparison.new]
         if outliers:
             lines += ["", "New outliers:", ""] + [f"- {_cell(r.key)}: {_cell(r.cause)}" for r in outliers[:LISTED]]

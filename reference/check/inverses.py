@@ -107,7 +107,8 @@ def cartesian_inertia_record(record: Record, robot, Lambda, s) -> Record:
     has rank 6 (``nedyn.operational.where_defined``): other states (a kinematic
     singularity) are left out, and the record says how many."""
     frame = robot.ee_frame
-    defined = operational.where_defined(robot, s.q)
+    terms = operational.cartesian_terms(robot, s.q)            # one evaluation of J and M
+    defined = terms.defined
     if not defined.any():
         if not positive_definite(nedyn.inertia(robot, s.q)).any():
             return _undefined(record, "the Cartesian inertia", "M(q) is singular (a joint that moves no mass)")
@@ -120,11 +121,10 @@ def cartesian_inertia_record(record: Record, robot, Lambda, s) -> Record:
     theirs = Lambda[keep]
     if not np.all(np.isfinite(theirs)):
         return not_finite(record, "engine", theirs, subset, (), "twist pairs")
-    ours = operational.cartesian_inertia(robot, subset.q)
+    ours = terms.cartesian_inertia[keep]
     if not np.all(np.isfinite(ours)):
         return not_finite(record, "nedyn", ours, subset, (), "twist pairs")
-    mobility = operational.inverse_cartesian_inertia(robot, subset.q)
-    found, conditioning = conditioned_errors(theirs, ours, mobility, subset)
+    found, conditioning = conditioned_errors(theirs, ours, terms.inverse_cartesian_inertia[keep], subset)
     left_out = {} if defined.all() else {"states left out, J M^-1 J^T singular": int((~defined).sum())}
     return dataclasses.replace(record, evidence={**left_out, **conditioning}, **found)
 
