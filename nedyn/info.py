@@ -122,10 +122,13 @@ def format_models() -> str:
         except ModelError as e:
             refused.append(f"  {name}: {str(e).replace(str(entry.path), entry.relative)}")
             continue
-        rows.append([name, str(robot.n), robot.joint_summary, "chain" if robot.is_chain else "tree",
-                     entry.mobile or "-", f"{entry.origin}: {entry.relative}"])
-    lines = _table(["name", "joints", "types", "shape", "mobile", "source"], rows)
-    mobile = sum(row[4] != "-" for row in rows)
-    lines.append(f"\n{len(rows)} models load, {mobile} of them mobile (nedyn check checks those floating too)"
+        base = "free joint" if robot.floating else (entry.mobile or "-")
+        rows.append([name, str(robot.n), robot.joint_summary, "chain" if robot.is_chain else "tree", base,
+                     entry.licence, f"{entry.origin}: {entry.relative}"])
+    lines = _table(["name", "joints", "types", "shape", "mobile", "licence", "source"], rows)
+    mobile = sum(row[4] not in ("-", "free joint") for row in rows)
+    free = sum(row[4] == "free joint" for row in rows)
+    lines.append(f"\n{len(rows)} models load, {mobile} of them mobile (nedyn check checks those floating too), "
+                 f"{free} MJCF models with a free joint (floating, as their files say)"
                  + (f"; {len(refused)} files are refused:" if refused else "."))
     return "\n".join(lines + refused)

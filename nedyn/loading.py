@@ -13,12 +13,12 @@ from .errors import ModelError
 from .robot import BASE_TYPES, FIXED, Robot
 
 
-def _read_urdf(path: Path, source: str = "", base: str = FIXED) -> Robot:
+def _read_urdf(path: Path, source: str = "", base: str | None = None) -> Robot:
     # imported here: yourdfpy takes half a second to import, DH users need not pay it
     from .srdf import find_srdf, read_poses
     from .urdf import read_urdf
     from .urdf_tree import robot_from_urdf
-    robot = robot_from_urdf(read_urdf(path), source=source, base=base)
+    robot = robot_from_urdf(read_urdf(path), source=source, base=base or FIXED)
     srdf = find_srdf(path)
     if srdf is None:
         return robot
@@ -27,15 +27,43 @@ def _read_urdf(path: Path, source: str = "", base: str = FIXED) -> Robot:
                                srdf_poses=tuple(poses), lint=robot.lint + tuple(lint))
 
 
-def _read_dh(path: Path, source: str = "", base: str = FIXED) -> Robot:
+def _read_dh(path: Path, source: str = "", base: str | None = None) -> Robot:
     """A DH table's robot; with a floating base, its base frame (link 0, massless in a DH
     table) is the free root."""
-    return robot_from_dh(read_dh_toml(path)).with_base_type(base)
+    return robot_from_dh(read_dh_toml(path)).with_base_type(base or FIXED)
+
+
+def _read_mjcf(path: Path, source: str = "", base: str | None = None) -> Robot:
+    from .mjcf import read_mjcf
+    return read_mjcf(path, source=source, base=base)
+
+
+def _read_xml(path: Path, source: str = "", base: str | None = None) -> Robot:
+    """An .xml file: MJCF (root <mujoco>) or URDF (root <robot>), by its root element."""
+    root = _root_tag(path)
+    if root == "mujoco":
+        return _read_mjcf(path, source, base)
+    if root == "robot":
+        return _read_urdf(path, source, base)
+    raise ModelError(f"{path}: the root element is <{root}>: neither MJCF (<mujoco>) nor URDF (<robot>)")
+
+
+def _root_tag(path: Path) -> str:
+    """The tag of the file's root element, read without parsing the rest."""
+    from lxml import etree
+    try:
+        for _, element in etree.iterparse(str(path), events=("start",), resolve_entities=False, no_network=True):
+            return etree.QName(element).localname
+    except etree.XMLSyntaxError as e:
+        raise ModelError(f"{path}: invalid XML: {' '.join(str(e).split())}") from None
+    raise ModelError(f"{path}: no XML element")
 
 
 _READERS = {
     ".toml": _read_dh,
     ".urdf": _read_urdf,
+    ".xml": _read_xml,
+    ".mjcf": _read_mjcf,
 }
 
 
@@ -44,19 +72,20 @@ def builtin_models() -> dict:
     return {e.name: e.path for e in catalogue().values() if e.origin == "nedyn"}
 
 
-def load(model: str | Path, base: str = FIXED) -> Robot:
-    """Load a robot by name or from a file path (``.toml`` DH file or ``.urdf``).
+def load(model: str | Path, base: str | None = None) -> Robot:
+    """Load a robot by name or from a file path (``.toml`` DH file, ``.urdf``, MJCF ``.xml``).
 
     base: ``"fixed"`` (the root link welded to the world) or ``"floating"`` (the root link
     a free body: q has 7 + n entries, velocities 6 + n; ``nedyn.robot`` has the
-    coordinates).
+    coordinates); None (the default) is what the file says: fixed, but for an MJCF
+    with a free joint (``nedyn.mjcf``).
 
     Names are those of ``nedyn models``: the built-in DH models and the URDFs of the
     installed example-robot-data package (``"puma560"``, ``"ur5"``, ``"talos_reduced"``).
 
     Raises ModelError, naming the file, element and value, for anything it cannot load.
     """
-    if base not in BASE_TYPES:
+    if base is not None and base not in BASE_TYPES:
         raise ValueError(f"base must be one of {', '.join(map(repr, BASE_TYPES))}, got {base!r}")
     text = str(model)
     path = Path(text)

@@ -153,6 +153,9 @@ class Instance:
         self.compared_robot = variant(robot, engine.compared_with)
         #: how this build differs from the engine's own way, if it does (a derived witness)
         self.note = None
+        #: why this build shares nedyn's reading of the file, if it does: its records then
+        #: witness nedyn's algorithms only (``reference.check.verdict.witnesses_parsing``)
+        self.shared_reading = None
 
     # -- lifetime ------------------------------------------------------------
 

@@ -67,7 +67,7 @@ from lxml import etree
 from nedyn.inertia_tensor import INERTIA_RTOL
 
 from .base import Ablation, Engine, Instance, Unsupported
-from .urdf_text import body_names, robot_urdf_path, stripped, to_text, urdf_refusal
+from .urdf_text import body_names, file_format, robot_urdf_path, stripped, to_text, urdf_refusal
 
 _REASONS = [
     ("A + B >= C", "inertia breaks the triangle inequality"),
@@ -122,7 +122,10 @@ class MujocoEngine(Engine):
         return out
 
     def refusal(self, robot, mode):
-        reason = urdf_refusal(robot, "MuJoCo") if mode == "native" else None
+        reason = urdf_refusal(robot, "MuJoCo", reads=("urdf", "mjcf")) if mode == "native" else None
+        if reason is None and mode == "native" and file_format(robot) == "mjcf" and robot.description.free_welded:
+            reason = (f"nedyn welded the free joint {robot.description.free_joint!r} of {robot.name!r} (base "
+                      "'fixed'), and MuJoCo's model of the file floats it: use the canonical mode")
         return reason if reason is not None else super().refusal(robot, mode)
 
     def _open(self, robot, mode):
@@ -132,8 +135,11 @@ class MujocoEngine(Engine):
         # MUJOCO_LOG.TXT in the working directory
         warnings: list = []
         mujoco.set_mju_user_warning(warnings.append)
+        mjcf = mode == "native" and file_format(robot) == "mjcf"
         try:
-            if mode == "native":
+            if mjcf:                           # the file as written, read by MuJoCo itself
+                model, note = mujoco.MjModel.from_xml_path(str(robot.path)), None
+            elif mode == "native":
                 root = stripped(robot_urdf_path(robot, "MuJoCo"))
                 if not self.fusestatic:        # the ablation: keep fixed links as bodies of their own
                     root.insert(0, etree.fromstring('<mujoco><compiler fusestatic="false"/></mujoco>'))
@@ -150,13 +156,16 @@ class MujocoEngine(Engine):
             raise explain(e, robot.name) from None
         finally:
             mujoco.set_mju_user_warning(None)
-        model.opt.gravity[:] = robot.gravity_base
+        if not mjcf:                           # URDF has no gravity; an MJCF's own is the file's
+            model.opt.gravity[:] = robot.gravity_base
         off = mujoco.mjtDisableBit.mjDSBL_CONSTRAINT | mujoco.mjtDisableBit.mjDSBL_SPRING
         if not self.damping:
             off |= mujoco.mjtDisableBit.mjDSBL_DAMPER
         model.opt.disableflags |= int(off)
         instance = MujocoInstance(self, robot, mode, mujoco, model)
         instance.warnings, instance.note = warnings, note
+        if mjcf:
+            instance.shared_reading = SHARED_MJCF_READING
         return instance
 
 
@@ -179,6 +188,8 @@ def _canonical_model(mujoco, robot, raw_inertia: bool) -> tuple:
 # MuJoCo adds a fused body's inertia only when its mass is at least mjMINVAL
 MJMINVAL = 1e-15
 FREE_JOINT = "nedyn_free_root"      # the free joint the adapter gives a floating robot's root body
+SHARED_MJCF_READING = ("nedyn reads MJCF through MuJoCo's compiler: MuJoCo's native model of an MJCF file witnesses "
+                       "nedyn's algorithms, not its reading of the file")
 
 
 def massless_fused_links(root) -> tuple:
@@ -270,8 +281,10 @@ class MujocoInstance(Instance):
     def __init__(self, engine, robot, mode, mujoco, model):
         super().__init__(engine, robot, mode)
         self.mj, self.model, self.data = mujoco, model, mujoco.MjData(model)
-        try:
-            joints = [model.joint(name) for name in robot.joint_names]
+        self._mjcf = mjcf = mode == "native" and file_format(robot) == "mjcf"
+        try:                            # an MJCF's joints by MuJoCo's ids (its joints may have no names)
+            joints = ([model.joint(j) for j in robot.description.joint_ids] if mjcf
+                      else [model.joint(name) for name in robot.joint_names])
         except KeyError as e:
             raise Unsupported(f"MuJoCo's model of {robot.name!r} has no joint {e}") from None
         if model.nv != robot.nv:
@@ -282,7 +295,7 @@ class MujocoInstance(Instance):
         self._offset = np.asarray(robot.joint_offset) if mode == "canonical" else np.zeros(robot.n)
         self._free = None               # a floating root: (qpos address, dof address) of its free joint
         if robot.floating:
-            free = model.joint(FREE_JOINT)
+            free = model.joint(robot.description.free_joint if mjcf else FREE_JOINT)
             self._free = (int(model.jnt_qposadr[free.id]), int(model.jnt_dofadr[free.id]))
             self._dof = np.concatenate([np.arange(self._free[1], self._free[1] + 6), self._dof])
 
@@ -385,7 +398,12 @@ class MujocoInstance(Instance):
         mj_forward: on the body of its link (a link fused into its parent sits on the
         parent at nedyn's offset, T_body_frame; the record's note says so)."""
         body, T_body_frame = self.robot.frames[self.robot.ee_frame]
-        name = _root_body(self.robot) if body < 0 else body_names(self.robot)[body]
+        if self._mjcf:                  # the file's own body: nedyn's body frame is its last joint's anchor
+            name = self.robot.base_link if body < 0 else self.robot.description.joint_bodies[body]
+            if body >= 0:
+                T_body_frame = np.linalg.inv(self.robot.T_body_link[body]) @ T_body_frame
+        else:
+            name = _root_body(self.robot) if body < 0 else body_names(self.robot)[body]
         index = self.model.body(name).id
         point = self.data.xpos[index] + self.data.xmat[index].reshape(3, 3) @ T_body_frame[:3, 3]
         return index, point

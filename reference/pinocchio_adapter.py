@@ -41,7 +41,8 @@ import numpy as np
 from nedyn.quantities import QUANTITIES
 
 from .base import Engine, Instance, Unsupported
-from .urdf_text import robot_urdf_path, urdf_refusal
+from . import pinocchio_mjcf
+from .urdf_text import file_format, robot_urdf_path, urdf_refusal
 
 
 class PinocchioEngine(Engine):
@@ -56,13 +57,28 @@ class PinocchioEngine(Engine):
     derived = {"cartesian_inertia": "the inverse (numpy) of Pinocchio's Delassus matrix J M^-1 J^T of a 6D constraint "
                                     "at the frame (computeDelassusMatrix)"}
 
+    def __init__(self, kawasaki_coriolis: bool = False):
+        #: the ablation of computeCoriolisMatrix: C by Kawasaki's formula over Pinocchio's own
+        #: bias forces instead (``pinocchio_mjcf``: composite joints)
+        self.kawasaki_coriolis = kawasaki_coriolis
+
+    def ablations(self, robot, mode):
+        if mode == "native" and file_format(robot) == "mjcf":
+            return pinocchio_mjcf.ablations(robot)
+        return []
+
     def refusal(self, robot, mode):
-        reason = urdf_refusal(robot, "Pinocchio") if mode == "native" else None
+        reason = urdf_refusal(robot, "Pinocchio", reads=("urdf", "mjcf")) if mode == "native" else None
+        if reason is None and mode == "native" and file_format(robot) == "mjcf" and robot.description.free_welded:
+            reason = (f"nedyn welded the free joint {robot.description.free_joint!r} of {robot.name!r} (base "
+                      "'fixed'), and Pinocchio's model of the file floats it: use the canonical mode")
         return reason if reason is not None else super().refusal(robot, mode)
 
     def _open(self, robot, mode):
         import pinocchio as pin
 
+        if mode == "native" and file_format(robot) == "mjcf":      # its own MJCF reader, its own gravity
+            return pinocchio_mjcf.instance(self, pin, robot)
         if mode == "native":
             path = robot_urdf_path(robot, "Pinocchio")
             try:
@@ -110,17 +126,20 @@ def _canonical_model(pin, robot):
 
 
 class PinocchioInstance(Instance):
-    def __init__(self, engine, robot, mode, pin, model):
+    def __init__(self, engine, robot, mode, pin, model, columns=None):
+        """columns: (v index per dof, (q index, nq) per joint), when the joints are not
+        Pinocchio's of the same names (an MJCF file's composite joints)."""
         super().__init__(engine, robot, mode)
         self.pin, self.model, self.data = pin, model, model.createData()
-        missing = [s for s in robot.joint_names if not model.existJointName(s)]
-        if missing or model.nv != robot.nv:
-            raise Unsupported(f"Pinocchio's model of {robot.name!r} has other joints "
-                              f"(nv = {model.nv}, missing {missing})")
-        joints = [model.joints[model.getJointId(s)] for s in robot.joint_names]
         self._base = robot.nv - robot.n          # 6 with a floating base (the free flyer comes first), else 0
-        self._v = np.array(list(range(self._base)) + [j.idx_v for j in joints])
-        self._q = [(j.idx_q, j.nq) for j in joints]
+        if columns is None:
+            missing = [s for s in robot.joint_names if not model.existJointName(s)]
+            if missing or model.nv != robot.nv:
+                raise Unsupported(f"Pinocchio's model of {robot.name!r} has other joints "
+                                  f"(nv = {model.nv}, missing {missing})")
+            joints = [model.joints[model.getJointId(s)] for s in robot.joint_names]
+            columns = list(range(self._base)) + [j.idx_v for j in joints], [(j.idx_q, j.nq) for j in joints]
+        self._v, self._q = np.array(columns[0], dtype=int), list(columns[1])
         self._offset = np.asarray(robot.joint_offset) if mode == "canonical" else np.zeros(robot.n)
         # Pinocchio's world is the robot's base frame (gravity is set there): its frame
         # answers are turned into nedyn's world axes
@@ -164,6 +183,8 @@ class PinocchioInstance(Instance):
                             self._velocity(u))[self._v]
 
     def _coriolis_matrix(self, q, qd):
+        if self.engine.kawasaki_coriolis:
+            return super()._coriolis_matrix(q, qd)
         C = self.pin.computeCoriolisMatrix(self.model, self.data, self._config(q), self._velocity(qd))
         return C[np.ix_(self._v, self._v)]
 

@@ -7,11 +7,26 @@ import numpy as np
 from lxml import etree
 
 
-def urdf_refusal(robot, engine: str) -> str | None:
-    """Why engine cannot read the robot's own file in native mode (it is a DH table), or None."""
-    if not (robot.path and str(robot.path).lower().endswith(".urdf")):
-        return (f"native mode has {engine} read the robot's URDF, and {robot.name!r} comes from a DH table: "
-                "use the canonical mode")
+def file_format(robot) -> str | None:
+    """What the robot was read from: "urdf", "mjcf", "dh", or None (a robot built in code)."""
+    from nedyn.dh import DHTable
+    from nedyn.mjcf import MJCFDescription
+    from nedyn.urdf import URDFDescription
+
+    kinds = ((URDFDescription, "urdf"), (MJCFDescription, "mjcf"), (DHTable, "dh"))
+    return next((kind for cls, kind in kinds if isinstance(robot.description, cls)), None)
+
+
+_FROM = {"dh": "a DH table", "mjcf": "an MJCF file", "urdf": "a URDF file", None: "no file (it is built in code)"}
+
+
+def urdf_refusal(robot, engine: str, reads: tuple = ("urdf",)) -> str | None:
+    """Why engine cannot read the robot's own file in native mode (it reads only the formats
+    ``reads``), or None."""
+    kind = file_format(robot)
+    if kind not in reads:
+        return (f"native mode has {engine} read the robot's {' or '.join(k.upper() for k in reads)}, and "
+                f"{robot.name!r} comes from {_FROM[kind]}: use the canonical mode")
     return None
 
 

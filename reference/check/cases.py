@@ -87,41 +87,51 @@ def unique_labels(cases: list) -> list:
 
 
 FLOATING_SUFFIX = "@floating"
+FIXED_SUFFIX = "@fixed"        # an MJCF file's free joint welded (its file floats it)
 
 
-def split_spec(spec, base: str = "fixed") -> tuple:
+def split_spec(spec, base: str | None = None) -> tuple:
     """(model, base) of a spec: "talos_reduced@floating" is talos_reduced with a floating
-    base, whatever ``base`` says; otherwise ``base``."""
+    base and "humanoid_CMU@fixed" with a fixed one, whatever ``base`` says; otherwise
+    ``base`` (None: as the file says, ``nedyn.load``)."""
     text = str(spec)
-    if text.endswith(FLOATING_SUFFIX):
-        return text[: -len(FLOATING_SUFFIX)], "floating"
+    for suffix, kind in ((FLOATING_SUFFIX, "floating"), (FIXED_SUFFIX, "fixed")):
+        if text.endswith(suffix):
+            return text[: -len(suffix)], kind
     return text, base
 
 
-def build_case(spec, samples: int, seed: int, base: str = "fixed") -> Case:
-    """The case of a model name or path, its base fixed or floating (``split_spec``); a
-    floating case is labelled "NAME@floating" and seeded by that label. Raises
-    nedyn.ModelError for a model that cannot be read."""
+def build_case(spec, samples: int, seed: int, base: str | None = None) -> Case:
+    """The case of a model name or path, its base fixed, floating or as the file says
+    (``split_spec``); a floating case is labelled "NAME@floating" and seeded by that label,
+    and an MJCF whose free joint is welded "NAME@fixed". Raises nedyn.ModelError for a
+    model that cannot be read."""
     model, base = split_spec(spec, base)
     robot = nedyn.load(model, base=base)
     label = model if model in catalogue() else robot.name
-    if robot.floating:
-        label += FLOATING_SUFFIX
-        spec = model + FLOATING_SUFFIX
+    welded = getattr(robot.description, "free_welded", False)
+    if robot.floating or welded:
+        suffix = FLOATING_SUFFIX if robot.floating else FIXED_SUFFIX
+        label += suffix
+        spec = model + suffix
     return Case(label, str(spec), robot, sample(robot, samples, seed, label if robot.floating else None), samples,
                 seed)
 
 
 def default_cases(samples: int, seed: int, bases: tuple = ("fixed", "floating")) -> list:
-    """A case for every catalogue model nedyn loads (the built-in DH models and every
-    example-robot-data URDF), its base fixed, and a second with its base floating for the
-    mobile ones (legged, humanoid, flying: ``Entry.mobile``); the files nedyn refuses
-    (``nedyn models`` lists them) are left out. bases: which of the two kinds of case."""
+    """A case for every catalogue model nedyn loads (the built-in DH models, every
+    example-robot-data URDF and the MJCF models), its base fixed, and a second with its base
+    floating for the mobile ones (legged, humanoid, flying: ``Entry.mobile``); an MJCF model
+    has one case, with the base its file gives (floating with a free joint). The files nedyn
+    refuses (``nedyn models`` lists them) are left out. bases: which of the two kinds of case."""
     cases = []
     for name, entry in catalogue().items():
-        for base in [b for b in ("fixed", "floating") if b in bases and (b == "fixed" or entry.mobile)]:
+        kinds = [None] if entry.format == "mjcf" else [b for b in ("fixed", "floating") if b == "fixed" or entry.mobile]
+        for base in kinds:
             try:
-                cases.append(build_case(name, samples, seed, base))
+                case = build_case(name, samples, seed, base)
             except nedyn.ModelError:
                 continue
+            if case.robot.base_type in bases:
+                cases.append(case)
     return unique_labels(cases)

@@ -28,15 +28,16 @@ def add_check_arguments(ck: argparse.ArgumentParser) -> None:
     """The options of ``nedyn check`` (also read back from a JSON file's command line).
     Those the configuration may set (``config.py``) default to None here."""
     ck.add_argument("models", metavar="MODEL", nargs="*",
-                    help="names or paths (default: the configured set, else every built-in and example-robot-data "
-                         "model nedyn loads)")
+                    help="names or paths (default: the configured set, else every model 'nedyn models' lists "
+                         "that nedyn loads)")
     ck.add_argument("--config", metavar="FILE",
                     help="the configuration (default: [tool.nedyn.check] of ./pyproject.toml, if it has one)")
     ck.add_argument("--engines", metavar="NAME[,NAME...]", help=", ".join(registry.names()))
     ck.add_argument("--base", choices=("fixed", "floating"),
-                    help="the models' base: fixed (the default for models given), or floating (the root link a "
-                         "free body; MODEL@floating says it for one model); without models, the default set has "
-                         "both, the floating one for the mobile robots, and --base picks one of them")
+                    help="the models' base: fixed, or floating (the root link a free body; MODEL@floating says it "
+                         "for one model); for models given, the default is the file's (fixed, but an MJCF's free "
+                         "joint floats); without models, the default set has both, the floating one for the mobile "
+                         "robots and the MJCF models with a free joint, and --base picks one of them")
     ck.add_argument("--mode", choices=list(MODES), help="native, canonical or both (the default)")
     ck.add_argument("--samples", type=int, help="random states of each kind per model (default 8)")
     ck.add_argument("--seed", type=int, help="the seed of the states (default 0)")
@@ -176,7 +177,7 @@ def _validated(args) -> tuple:
                         args.baseline or (config.baseline if not args.models else None), growth, shard)
     old = outputs_checked(args, settings)
     if args.models:
-        cases = unique_labels([build_case(m, samples, seed, args.base or "fixed") for m in args.models])
+        cases = unique_labels([build_case(m, samples, seed, args.base) for m in args.models])
     else:
         base = args.base or config.base
         cases = [c for c in default_cases(samples, seed, (base,) if base else ("fixed", "floating"))

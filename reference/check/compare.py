@@ -44,6 +44,8 @@ def compare(instance, quantity: str, s, model: str) -> Record:
             found = inverses.judge(inverse_of, record, instance.compared_robot, theirs, s)
             if how and found.status != "unsupported" and found.cause is None:
                 found = dataclasses.replace(found, evidence={**(found.evidence or {}), "derived witness": how})
+            if found.status != "unsupported" and _shared(instance):
+                found = dataclasses.replace(found, evidence={**(found.evidence or {}), **_shared(instance)})
             return found
         ours = QUANTITIES[quantity].evaluate(instance.compared_robot, **s._asdict())
         entries = QUANTITIES[quantity].entries
@@ -51,7 +53,16 @@ def compare(instance, quantity: str, s, model: str) -> Record:
             if not np.all(np.isfinite(values)):
                 return not_finite(record, who, values, s, names, entries)
         found = errors(theirs, ours, s, names, entries)
-        return dataclasses.replace(record, evidence={"derived witness": how} if how else None, **found)
+        evidence = {**({"derived witness": how} if how else {}), **_shared(instance)}
+        return dataclasses.replace(record, evidence=evidence or None, **found)
+
+
+#: the evidence key of a build that shares nedyn's reading of the file (``Instance.shared_reading``)
+SHARED_READING = "shares nedyn's reading"
+
+
+def _shared(instance) -> dict:
+    return {SHARED_READING: instance.shared_reading} if instance.shared_reading else {}
 
 
 def self_checks(robot, s, model: str) -> list:

@@ -28,7 +28,8 @@ override it.
     reason = "reviewed: the URDF leaves the links without <inertial>"
 
 Tags come from the model card: ``dh`` or ``urdf`` (the file), ``chain`` or ``tree``,
-``prismatic`` (a prismatic joint), ``fixed`` or ``floating`` (the base).
+``prismatic`` (a prismatic joint), ``fixed`` or ``floating`` (the base); the format's tags are
+``dh``, ``urdf``, ``xacro`` and ``mjcf``.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ from .verdict import GATE_FAILS
 
 MODES = ("native", "canonical", "both")
 #: the tags a model card has (``tags``)
-TAGS = ("dh", "urdf", "chain", "tree", "prismatic", "fixed", "floating")
+TAGS = ("dh", "urdf", "xacro", "mjcf", "chain", "tree", "prismatic", "fixed", "floating")
 #: a regression: an error that grew this many times (and past GROWTH_FLOOR of its budget)
 ERROR_GROWTH = 10.0
 #: errors below this fraction of the budget are rounding: their growth is no regression
@@ -113,9 +114,12 @@ class Config:
 
 
 def tags(card: dict) -> set:
-    """The tags of a model card: dh/urdf, chain/tree, prismatic, fixed/floating."""
-    path = str(card.get("file") or card.get("spec") or "")
-    out = {"dh" if path.endswith(".toml") else "urdf", card.get("shape", ""), card.get("base", "fixed")}
+    """The tags of a model card: dh/urdf/xacro/mjcf (the file's format), chain/tree,
+    prismatic, fixed/floating."""
+    path = str(card.get("file") or card.get("spec") or "").lower()
+    kind = "dh" if path.endswith(".toml") else "xacro" if path.endswith(".xacro") else \
+        "mjcf" if path.endswith((".xml", ".mjcf")) else "urdf"
+    out = {kind, card.get("shape", ""), card.get("base", "fixed")}
     if any(part.endswith("P") for part in (card.get("types") or "").split()):       # "5R 1P"
         out.add("prismatic")
     return out - {""}

@@ -26,7 +26,7 @@ import dataclasses
 
 from .. import registry
 from ..base import PARSING, Ablation
-from .compare import IDENTITY_ENGINE
+from .compare import IDENTITY_ENGINE, SHARED_READING
 
 AGREE, UNSUPPORTED, OUTLIER = "agree", "unsupported", "engine-outlier"
 NOT_PUBLISHED, CONTRADICTED, FAILS = "not-published-model", "witnesses-disagree", "nedyn-fails"
@@ -46,7 +46,10 @@ VARIANTS = (Ablation("the engine models no motor inertia or friction (agrees wit
 
 
 def witnesses_parsing(record) -> bool:
-    """Whether the record's engine and mode read the file independently of nedyn."""
+    """Whether the record's engine and mode read the file independently of nedyn (not a
+    build that shares nedyn's reading: MuJoCo's of an MJCF file, ``SHARED_READING``)."""
+    if SHARED_READING in (record.evidence or {}):
+        return False
     try:
         engine = registry.engine_class(record.engine)
     except ValueError:           # an engine no longer registered: no vote on parsing

@@ -1,0 +1,337 @@
+"""Reader of MJCF (MuJoCo's XML) through MuJoCo's own compiler (``pip install nedyn[mjcf]``).
+
+nedyn parses no MJCF: ``mujoco.MjSpec`` reads the file and compiles it, so default
+classes, inertias from geoms (``inertiafromgeom``), ``<include>``, frames given as
+euler, axisangle, xyaxes or zaxis, ``angle="degree"`` and joint ranges are the
+compiler's business; nedyn builds the Robot from the compiled ``MjModel``:
+
+- Bodies in MuJoCo's order (depth first, as in the file). A body's pose in its parent is
+  ``body_pos``, ``body_quat``; its inertia is ``body_mass`` at ``body_ipos`` with the
+  principal moments ``body_inertia`` about the axes ``body_iquat``.
+- A hinge or slide joint moves its body about (along) ``jnt_axis`` through the point
+  ``jnt_pos``, both in the body frame, by q - qpos0 (``ref``): nedyn's joint frame is at
+  ``jnt_pos`` with the body's axes, its ``joint_offset`` is -qpos0, and the MuJoCo body
+  frame sits at -jnt_pos in nedyn's body frame (``T_body_link``, ``frames``).
+- Several joints on one body act in their order, each about its own anchor in the frame
+  the previous ones moved: each gets a nedyn body of its own, massless but the last, which
+  carries the MuJoCo body's inertia (the same chain of transforms as ``mj_kinematics``).
+- A body without joints is welded to its parent and fused into it (its inertia added);
+  bodies welded to the world (the floor, mocap bodies, targets) carry no dynamics.
+- A free joint on a body of the world is the floating base (``base_type`` "floating"):
+  q = (its position, its orientation as a quaternion x, y, z, w; MuJoCo stores w first),
+  velocities as nedyn's (the body twist in the body frame; MuJoCo's linear velocity is
+  in the world frame). ``base="fixed"`` welds that body at its pose in the file instead.
+- A hinge with a range (``limited``, or the compiler's ``autolimits``) is revolute,
+  without one continuous; a slide is prismatic, its limits infinite without a range.
+- ``armature`` is motor inertia with gear ratio 1 (M gains it on the diagonal, as
+  in ``mj_fullM``); ``damping`` is viscous friction with gear ratio 1 (MuJoCo's passive
+  force -damping qvel, which the actuator must add: u gains +damping qd). Gravity is
+  ``opt.gravity`` (zero when the file disables gravity).
+- Not modelled, each said in the lint with its values: joint stiffness (springs),
+  ``frictionloss`` (MuJoCo's dry friction is a constraint, not Coulomb's law),
+  ``gravcomp``, tendons with stiffness, damping or armature, and equality constraints.
+- Refused with ModelError, naming the joint or body: ball joints (nedyn has no spherical
+  joint), a free joint not on a body of the world, several free joints, a free joint
+  beside other moving bodies of the world, and models without a joint. An MJCF that
+  MuJoCo's compiler rejects is refused with its message in one line.
+
+Unnamed joints and bodies are called ``joint<id>`` and ``body<id>`` (MuJoCo's ids).
+Sites are frames too (``frames``), on the body that carries them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import numpy as np
+
+from .errors import ModelError
+from .inertia_tensor import combine, rotate_inertia
+from .robot import CONTINUOUS, FIXED, FLOATING, PRISMATIC, REVOLUTE, Robot
+
+# MuJoCo's joint types (mjtJoint)
+_FREE, _BALL, _SLIDE, _HINGE = 0, 1, 2, 3
+
+
+@dataclasses.dataclass(frozen=True)
+class MJCFDescription:
+    """What nedyn read of an MJCF file, for the engines that read it themselves: which
+    MuJoCo joint each nedyn joint is, and the free joint (and whether it was welded)."""
+
+    path: str
+    model_name: str
+    joint_ids: tuple            # MuJoCo joint id of each nedyn joint
+    joint_bodies: tuple         # the MuJoCo body of each nedyn joint (several joints may share one)
+    free_joint: str | None      # the name of the file's free joint, if it has one
+    free_welded: bool           # True when base="fixed" welded the free joint's body
+    nv: int                     # MuJoCo's degrees of freedom of the file
+
+
+def _mujoco():
+    try:
+        import mujoco
+    except ImportError:
+        raise ModelError("reading MJCF needs MuJoCo's compiler: pip install 'nedyn[mjcf]' (the mujoco "
+                         "package)") from None
+    return mujoco
+
+
+def read_spec(path: str):
+    """MuJoCo's MjSpec of the file (its includes and default classes resolved), or
+    ModelError with the parser's message in one line."""
+    mujoco = _mujoco()
+    try:
+        return mujoco.MjSpec.from_file(str(path))
+    except ValueError as e:
+        raise ModelError(f"{path}: MuJoCo's compiler rejects it: {_one_line(str(e))}") from None
+
+
+def compile_spec(spec, path: str):
+    """(MjModel, the compiler's warnings as lint) of a spec, or ModelError with the
+    compiler's message in one line."""
+    mujoco = _mujoco()
+    told: list = []
+    mujoco.set_mju_user_warning(told.append)      # not to a MUJOCO_LOG.TXT in the working directory
+    try:
+        with warnings.catch_warnings(record=True) as caught:   # the compiler's warnings, for the lint
+            warnings.simplefilter("always")
+            model = spec.compile()
+    except ValueError as e:
+        raise ModelError(f"{path}: MuJoCo's compiler rejects it: {_one_line(str(e))}") from None
+    finally:
+        mujoco.set_mju_user_warning(None)
+    said = [_one_line(str(w.message)) for w in caught] + [_one_line(t) for t in told]
+    return model, [f"MuJoCo's compiler warns: {text}" for text in dict.fromkeys(said)]
+
+
+def _one_line(text: str) -> str:
+    return "; ".join(line.strip() for line in text.splitlines() if line.strip())
+
+
+def _name(mujoco, model, kind, index: int, fallback: str) -> str:
+    return mujoco.mj_id2name(model, kind, index) or f"{fallback}{index}"
+
+
+def _pose(pos, quat) -> np.ndarray:
+    """The 4x4 transform of a MuJoCo position and unit quaternion (w, x, y, z)."""
+    w, x, y, z = np.asarray(quat, dtype=float) / np.linalg.norm(quat)
+    T = np.eye(4)
+    T[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                 [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                 [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
+    T[:3, 3] = pos
+    return T
+
+
+def _translation(p) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = p
+    return T
+
+
+def _body_inertia(model, b: int) -> tuple:
+    """(mass, com, inertia about the com) of MuJoCo body b, in its body frame."""
+    R = _pose(np.zeros(3), model.body_iquat[b])[:3, :3]
+    return float(model.body_mass[b]), np.array(model.body_ipos[b]), rotate_inertia(R, np.diag(model.body_inertia[b]))
+
+
+def read_mjcf(path, source: str = "", base: str | None = None) -> Robot:
+    """The Robot of an MJCF file (the module docstring says how it is read). base: None
+    (as the file says: floating if it has a free joint), "fixed" (a free joint's body
+    welded at its pose in the file) or "floating" (the file must have a free joint)."""
+    return robot_from_spec(read_spec(str(path)), str(path), source, base)
+
+
+def robot_from_spec(spec, path: str, source: str = "", base: str | None = None) -> Robot:
+    """The Robot of an MjSpec read from the file path (``read_mjcf``; the harness edits
+    specs to test what an engine's reading of the file changes)."""
+    mujoco = _mujoco()
+    model, warned = compile_spec(spec, path)
+    J, B = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_BODY
+    jname = lambda j: _name(mujoco, model, J, j, "joint")      # noqa: E731
+    bname = lambda b: _name(mujoco, model, B, b, "body")       # noqa: E731
+    types = [int(t) for t in model.jnt_type]
+    for j, t in enumerate(types):
+        if t == _BALL:
+            raise ModelError(f"{path}: joint {jname(j)!r} of body {bname(model.jnt_bodyid[j])!r} is a ball joint "
+                             "(nedyn has no spherical joint)")
+    free = [j for j, t in enumerate(types) if t == _FREE]
+    if len(free) > 1:
+        raise ModelError(f"{path}: {len(free)} free joints ({', '.join(repr(jname(j)) for j in free)}): nedyn's "
+                         "floating base is one free root body")
+    free_joint = free[0] if free else None
+    if free_joint is not None:
+        fb = int(model.jnt_bodyid[free_joint])
+        if model.body_parentid[fb] != 0 or model.body_jntnum[fb] != 1:
+            raise ModelError(f"{path}: free joint {jname(free_joint)!r} of body {bname(fb)!r}: nedyn's floating base "
+                             "is a body of the world with the free joint as its only joint")
+        others = [b for b in range(1, model.nbody)
+                  if model.body_parentid[b] == 0 and b != fb and model.body_dofnum[_subtree(model, b)].sum() > 0]
+        if others:
+            raise ModelError(f"{path}: free joint {jname(free_joint)!r} of body {bname(fb)!r} beside other moving "
+                             f"bodies of the world ({', '.join(repr(bname(b)) for b in others)}): nedyn's floating "
+                             "base is the one root of the tree")
+    if base == FLOATING and free_joint is None:
+        raise ModelError(f"{path}: base 'floating' asks for the file's free joint, and it has none (add <freejoint/> "
+                         "to the root body)")
+    floating = free_joint is not None and base != FIXED
+    free_body = int(model.jnt_bodyid[free_joint]) if free_joint is not None else -2
+    # a welded free body is the fixed base, at its pose in the file: the world in its frame
+    base_pose = _pose(model.body_pos[free_body], model.body_quat[free_body]) if free_joint is not None and not floating \
+        else np.eye(4)
+
+    bodies: list = []       # per nedyn body: its MuJoCo joint, name, type, parent, placement, axis, ..., inertial parts
+    carrier = {0: (-1, np.linalg.inv(base_pose))}  # MuJoCo body -> (nedyn body, its frame's pose in that body's frame)
+    root_parts, frames, body_frames = [], {}, []
+    for b in range(1, model.nbody):
+        parent_body, T = carrier[int(model.body_parentid[b])]
+        T = np.eye(4) if b == free_body else T @ _pose(model.body_pos[b], model.body_quat[b])
+        anchor = None
+        for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b]):
+            if types[j] == _FREE:
+                continue
+            if anchor is not None:              # the next joint acts in the frame the previous one moved
+                parent_body, T = len(bodies) - 1, _translation(-anchor)
+            anchor = np.array(model.jnt_pos[j])
+            limited = bool(model.jnt_limited[j])
+            dof = int(model.jnt_dofadr[j])
+            bodies.append({"joint": j, "name": jname(j), "parent": parent_body, "placement": T @ _translation(anchor),
+                           "type": PRISMATIC if types[j] == _SLIDE else (REVOLUTE if limited else CONTINUOUS),
+                           "axis": np.array(model.jnt_axis[j]), "offset": -float(model.qpos0[model.jnt_qposadr[j]]),
+                           "limits": tuple(model.jnt_range[j]) if limited else (-np.inf, np.inf),
+                           "armature": float(model.dof_armature[dof]), "damping": float(model.dof_damping[dof]),
+                           "parts": []})
+        carrier[b] = (len(bodies) - 1, _translation(-anchor)) if anchor is not None else (parent_body, T)
+        k, T_k = carrier[b]
+        on_root = floating and _welded_to(model, b, free_body)
+        if k >= 0 or on_root or not floating:     # a floating robot's frames are its own, not the world's
+            frames[bname(b)] = (k, T_k)
+            body_frames.append((bname(b), b))
+        mass, com, inertia = _body_inertia(model, b)
+        R = T_k[:3, :3]
+        part = (mass, R @ com + T_k[:3, 3], rotate_inertia(R, inertia))
+        if k >= 0:
+            bodies[k]["parts"].append(part)
+        elif on_root:
+            root_parts.append(part)
+    if not bodies and not floating:
+        raise ModelError(f"{path}: model {spec.modelname or '(unnamed)'!r} has no hinge or slide joint")
+    for s in range(model.nsite):
+        k, T_k = carrier[int(model.site_bodyid[s])]
+        if k >= 0 or not floating or _welded_to(model, int(model.site_bodyid[s]), free_body):
+            frames.setdefault(_name(mujoco, model, mujoco.mjtObj.mjOBJ_SITE, s, "site"),
+                              (k, T_k @ _pose(model.site_pos[s], model.site_quat[s])))
+    if floating:            # the root frame first: it names the base (Robot.base_link)
+        frames = {bname(free_body): frames.pop(bname(free_body)), **frames}
+    lint = warned + _unmodelled(mujoco, model, jname, bname, [b["joint"] for b in bodies])
+    if free_joint is not None and not floating:
+        lint.insert(0, f"free joint {jname(free_joint)!r} welded: body {bname(free_body)!r} fixed at its pose in "
+                       "the file (base 'fixed')")
+    inertials = [combine(b["parts"]) for b in bodies]
+    root = combine(root_parts) if root_parts else (0.0, np.zeros(3), np.zeros((3, 3)))
+    n = len(bodies)
+    T_body_link = np.tile(np.eye(4), (n, 1, 1))
+    for name, b in body_frames:             # the MuJoCo body's frame in the body of its last joint
+        k, T_k = frames[name]
+        if k >= 0 and bodies[k]["joint"] == model.body_jntadr[b] + model.body_jntnum[b] - 1:
+            T_body_link[k] = T_k
+    gravity = np.zeros(3) if model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY else model.opt.gravity
+    description = MJCFDescription(path=path, model_name=spec.modelname, joint_ids=tuple(b["joint"] for b in bodies),
+                                  joint_bodies=tuple(bname(int(model.jnt_bodyid[b["joint"]])) for b in bodies),
+                                  free_joint=jname(free_joint) if free_joint is not None else None,
+                                  free_welded=free_joint is not None and not floating, nv=int(model.nv))
+    ee = _end_effector(bodies, frames, body_frames)
+    return Robot(
+        name=spec.modelname or path.rsplit("/", 1)[-1].rsplit(".", 1)[0],
+        joint_names=[b["name"] for b in bodies],
+        joint_types=[b["type"] for b in bodies],
+        parent=[b["parent"] for b in bodies],
+        R_parent_joint=[b["placement"][:3, :3] for b in bodies] or np.zeros((0, 3, 3)),
+        p_parent_joint=[b["placement"][:3, 3] for b in bodies] or np.zeros((0, 3)),
+        axis=[b["axis"] for b in bodies] or np.zeros((0, 3)),
+        joint_offset=[b["offset"] for b in bodies],
+        mass=[m for m, _, _ in inertials],
+        com=[c for _, c, _ in inertials] or np.zeros((0, 3)),
+        inertia_com=[I for _, _, I in inertials] or np.zeros((0, 3, 3)),
+        T_body_link=T_body_link,
+        motor_inertia=[b["armature"] for b in bodies],
+        gear_ratio=np.ones(n),
+        viscous=[b["damping"] for b in bodies],
+        coulomb=np.zeros((n, 2)),
+        limits=[b["limits"] for b in bodies] or np.zeros((0, 2)),
+        gravity=np.array(gravity, dtype=float),
+        base=base_pose,
+        source=source or path,
+        path=path,
+        description=description,
+        lint=tuple(lint),
+        frames=frames,
+        ee_frame=ee,
+        base_type=FLOATING if floating else FIXED,
+        root_mass=root[0],
+        root_com=root[1],
+        root_inertia_com=root[2],
+    )
+
+
+def _end_effector(bodies: list, frames: dict, body_frames: list) -> str:
+    """The end-effector frame: the MuJoCo body farthest from the base in joints (the first
+    of those), carried by its last joint's body; a single free body: the root."""
+    def depth(k):
+        return 0 if k < 0 else 1 + depth(bodies[k]["parent"])
+
+    return max(body_frames, key=lambda item: depth(frames[item[0]][0]))[0]
+
+
+def _welded_to(model, b: int, free_body: int) -> bool:
+    """Whether MuJoCo body b is the free body or welded to it through bodies without joints."""
+    while b > 0:
+        if b == free_body:
+            return True
+        if model.body_jntnum[b] > 0:
+            return False
+        b = int(model.body_parentid[b])
+    return False
+
+
+def _subtree(model, root: int) -> np.ndarray:
+    """The ids of the MuJoCo bodies of root's subtree, root included."""
+    ids = [root]
+    for b in range(root + 1, model.nbody):
+        if model.body_parentid[b] in ids:
+            ids.append(b)
+    return np.array(ids, dtype=int)
+
+
+def _unmodelled(mujoco, model, jname, bname, joints: list) -> list:
+    """The lint of what the file has and nedyn does not model, with the values."""
+    lint = []
+
+    def listed(pairs):
+        return ", ".join(f"{name} {value:g}" for name, value in pairs)
+
+    dofs = {int(model.jnt_dofadr[j]): j for j in joints}
+    for label, values, unit, why in (
+            ("stiffness", [(jname(j), model.jnt_stiffness[j]) for j in joints], "N m/rad or N/m",
+             "joint springs are not modelled: nedyn's u has no spring force"),
+            ("frictionloss", [(jname(j), model.dof_frictionloss[d]) for d, j in dofs.items()], "N m or N",
+             "MuJoCo's dry friction is a constraint, not Coulomb's law: not modelled")):
+        nonzero = [(name, float(v)) for name, v in values if v != 0]
+        if nonzero:
+            lint.append(f"joint {label} ({unit}) {listed(nonzero)}: {why}")
+    gravcomp = [(bname(b), float(model.body_gravcomp[b])) for b in range(1, model.nbody) if model.body_gravcomp[b]]
+    if gravcomp:
+        lint.append(f"body gravcomp {listed(gravcomp)}: MuJoCo's gravity compensation is not modelled")
+    T = mujoco.mjtObj.mjOBJ_TENDON
+    for key, label in (("tendon_stiffness", "stiffness"), ("tendon_damping", "damping"),
+                       ("tendon_armature", "armature")):
+        values = getattr(model, key, None)
+        nonzero = [(_name(mujoco, model, T, t, "tendon"), float(values[t])) for t in range(model.ntendon)
+                   if values is not None and values[t] != 0]
+        if nonzero:
+            lint.append(f"tendon {label} {listed(nonzero)}: tendons are not modelled")
+    if model.neq:
+        lint.append(f"{model.neq} equality constraint{'s' if model.neq > 1 else ''}: constraints are not modelled "
+                    "(the joints stay independent)")
+    return lint
