@@ -29,7 +29,8 @@ compiler's business; nedyn builds the Robot from the compiled ``MjModel``:
   ``opt.gravity`` (zero when the file disables gravity).
 - Not modelled, each said in the lint with its values: joint stiffness (springs),
   ``frictionloss`` (MuJoCo's dry friction is a constraint, not Coulomb's law),
-  ``gravcomp``, tendons with stiffness, damping or armature, and equality constraints.
+  ``gravcomp``, fluid forces (``<option density viscosity>``), tendons with stiffness,
+  damping or armature, and equality constraints.
 - Refused with ModelError, naming the joint or body: ball joints (nedyn has no spherical
   joint), a free joint not on a body of the world, several free joints, a free joint
   beside other moving bodies of the world, and models without a joint. An MJCF that
@@ -66,6 +67,8 @@ class MJCFDescription:
     free_joint: str | None      # the name of the file's free joint, if it has one
     free_welded: bool           # True when base="fixed" welded the free joint's body
     nv: int                     # MuJoCo's degrees of freedom of the file
+    #: frame name -> (MuJoCo body id, the frame's pose in that body's frame): where MuJoCo has it
+    frames_in_bodies: dict = dataclasses.field(default_factory=dict)
 
 
 def _mujoco():
@@ -183,7 +186,7 @@ def robot_from_spec(spec, path: str, source: str = "", base: str | None = None) 
 
     bodies: list = []       # per nedyn body: its MuJoCo joint, name, type, parent, placement, axis, ..., inertial parts
     carrier = {0: (-1, np.linalg.inv(base_pose))}  # MuJoCo body -> (nedyn body, its frame's pose in that body's frame)
-    root_parts, frames, body_frames = [], {}, []
+    root_parts, frames, body_frames, in_bodies = [], {}, [], {}
     for b in range(1, model.nbody):
         parent_body, T = carrier[int(model.body_parentid[b])]
         T = np.eye(4) if b == free_body else T @ _pose(model.body_pos[b], model.body_quat[b])
@@ -208,6 +211,7 @@ def robot_from_spec(spec, path: str, source: str = "", base: str | None = None) 
         if k >= 0 or on_root or not floating:     # a floating robot's frames are its own, not the world's
             frames[bname(b)] = (k, T_k)
             body_frames.append((bname(b), b))
+            in_bodies[bname(b)] = (b, np.eye(4))
         mass, com, inertia = _body_inertia(model, b)
         R = T_k[:3, :3]
         part = (mass, R @ com + T_k[:3, 3], rotate_inertia(R, inertia))
@@ -219,9 +223,11 @@ def robot_from_spec(spec, path: str, source: str = "", base: str | None = None) 
         raise ModelError(f"{path}: model {spec.modelname or '(unnamed)'!r} has no hinge or slide joint")
     for s in range(model.nsite):
         k, T_k = carrier[int(model.site_bodyid[s])]
-        if k >= 0 or not floating or _welded_to(model, int(model.site_bodyid[s]), free_body):
-            frames.setdefault(_name(mujoco, model, mujoco.mjtObj.mjOBJ_SITE, s, "site"),
-                              (k, T_k @ _pose(model.site_pos[s], model.site_quat[s])))
+        name = _name(mujoco, model, mujoco.mjtObj.mjOBJ_SITE, s, "site")
+        if name not in frames and (k >= 0 or not floating or _welded_to(model, int(model.site_bodyid[s]), free_body)):
+            T_site = _pose(model.site_pos[s], model.site_quat[s])
+            frames[name] = (k, T_k @ T_site)
+            in_bodies[name] = (int(model.site_bodyid[s]), T_site)
     if floating:            # the root frame first: it names the base (Robot.base_link)
         frames = {bname(free_body): frames.pop(bname(free_body)), **frames}
     lint = warned + _unmodelled(mujoco, model, jname, bname, [b["joint"] for b in bodies])
@@ -240,7 +246,8 @@ def robot_from_spec(spec, path: str, source: str = "", base: str | None = None) 
     description = MJCFDescription(path=path, model_name=spec.modelname, joint_ids=tuple(b["joint"] for b in bodies),
                                   joint_bodies=tuple(bname(int(model.jnt_bodyid[b["joint"]])) for b in bodies),
                                   free_joint=jname(free_joint) if free_joint is not None else None,
-                                  free_welded=free_joint is not None and not floating, nv=int(model.nv))
+                                  free_welded=free_joint is not None and not floating, nv=int(model.nv),
+                                  frames_in_bodies=in_bodies)
     ee = _end_effector(bodies, frames, body_frames)
     return Robot(
         name=spec.modelname or path.rsplit("/", 1)[-1].rsplit(".", 1)[0],
@@ -331,6 +338,9 @@ def _unmodelled(mujoco, model, jname, bname, joints: list) -> list:
                    if values is not None and values[t] != 0]
         if nonzero:
             lint.append(f"tendon {label} {listed(nonzero)}: tendons are not modelled")
+    if model.opt.density or model.opt.viscosity:
+        lint.append(f"fluid density {model.opt.density:g} kg/m^3, viscosity {model.opt.viscosity:g} Pa s: MuJoCo's "
+                    "fluid forces are not modelled")
     if model.neq:
         lint.append(f"{model.neq} equality constraint{'s' if model.neq > 1 else ''}: constraints are not modelled "
                     "(the joints stay independent)")

@@ -10,7 +10,15 @@ Traps handled (each with a test in tests/engines/test_engine_traps.py that fails
   (dof_damping), joint-limit forces outside the range, URDF friction (frictionloss)
   and mimic equality constraints all enter it. The adapter disables constraints,
   dampers and springs, so answers are the rigid-body terms plus armature, compared
-  with ``robot.without_friction()``.
+  with ``robot.without_friction()``. It disables actuation too: ``mj_forward`` adds an
+  MJCF's actuator forces to u, and a position servo pushes at ctrl = 0 (kp (0 - q); dm_control's
+  fish: forward dynamics off by 7e-10 in backward error without it).
+- native MJCF: ``MjModel.from_xml_path`` of the file as written, its own gravity; nedyn
+  reads MJCF through MuJoCo's compiler, so the records say that this build shares nedyn's
+  reading (``Instance.shared_reading``) and witnesses its algorithms only. Joints are
+  mapped by MuJoCo's ids, frames by the body and pose nedyn found them on. Fluid forces
+  (``<option density viscosity>``) are passive forces: MuJoCo 4.0.1 skips them with springs
+  and dampers both disabled (``MujocoEngine(damping=True)`` would let them in).
 - ``mj_inverse`` includes armature (``mj_rne`` does not): the canonical build sets
   ``dof_armature`` to the reflected motor inertia G^2 Jm.
 - ``mj_forward`` overwrites qacc: inverse dynamics sets qacc and calls only
@@ -158,7 +166,8 @@ class MujocoEngine(Engine):
             mujoco.set_mju_user_warning(None)
         if not mjcf:                           # URDF has no gravity; an MJCF's own is the file's
             model.opt.gravity[:] = robot.gravity_base
-        off = mujoco.mjtDisableBit.mjDSBL_CONSTRAINT | mujoco.mjtDisableBit.mjDSBL_SPRING
+        off = (mujoco.mjtDisableBit.mjDSBL_CONSTRAINT | mujoco.mjtDisableBit.mjDSBL_SPRING
+               | mujoco.mjtDisableBit.mjDSBL_ACTUATION)
         if not self.damping:
             off |= mujoco.mjtDisableBit.mjDSBL_DAMPER
         model.opt.disableflags |= int(off)
@@ -398,13 +407,11 @@ class MujocoInstance(Instance):
         mj_forward: on the body of its link (a link fused into its parent sits on the
         parent at nedyn's offset, T_body_frame; the record's note says so)."""
         body, T_body_frame = self.robot.frames[self.robot.ee_frame]
-        if self._mjcf:                  # the file's own body: nedyn's body frame is its last joint's anchor
-            name = self.robot.base_link if body < 0 else self.robot.description.joint_bodies[body]
-            if body >= 0:
-                T_body_frame = np.linalg.inv(self.robot.T_body_link[body]) @ T_body_frame
+        if self._mjcf:                  # the file's own body and the frame's pose on it
+            index, T_body_frame = self.robot.description.frames_in_bodies[self.robot.ee_frame]
         else:
             name = _root_body(self.robot) if body < 0 else body_names(self.robot)[body]
-        index = self.model.body(name).id
+            index = self.model.body(name).id
         point = self.data.xpos[index] + self.data.xmat[index].reshape(3, 3) @ T_body_frame[:3, 3]
         return index, point
 

@@ -21,7 +21,11 @@ it, found from the file (naming its geoms), compared with Pinocchio's answers:
 - it ignores a geom's ``mass`` given by a default class (the geom gets its density's
   mass: acrobot 8.4 kg where the file says 1 kg);
 - it leaves geoms with ``contype="0" conaffinity="0"`` (decorations) out of the inertia;
-- it ignores ``<option gravity>`` (it keeps (0, 0, -9.81)).
+- it ignores ``<option gravity>`` and ``<flag gravity="disable">`` (it keeps (0, 0, -9.81));
+- its ``computeCoriolisMatrix`` is no factorisation of its own bias forces on composite
+  joints (C v + g != nonLinearEffects, Pinocchio issue 2053): with a fixed base,
+  Kawasaki's formula over its bias forces agrees with nedyn; with a floating base (where
+  that formula gives no Christoffel matrix), its build with one joint per coordinate does.
 """
 
 from __future__ import annotations
@@ -131,8 +135,24 @@ def _no_total_mass(spec):
     spec.compiler.settotalmass = -1.0
 
 
+def _gravity_disabled(spec) -> bool:
+    import mujoco
+    return bool(spec.option.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY)
+
+
+def _gravity_read(spec) -> str | None:
+    """What the file says of gravity that Pinocchio does not read, or None."""
+    if _gravity_disabled(spec):
+        return 'flag gravity="disable"'
+    if tuple(spec.option.gravity) != PINOCCHIO_GRAVITY:
+        return f"gravity {' '.join(f'{x:g}' for x in spec.option.gravity)}"
+    return None
+
+
 def _default_gravity(spec):
+    import mujoco
     spec.option.gravity = PINOCCHIO_GRAVITY
+    spec.option.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
 
 
 QUIRKS = (
@@ -143,14 +163,13 @@ QUIRKS = (
           lambda spec: _named(_default_mass_geoms(spec)) if _default_mass_geoms(spec) else None, _set_nan_mass),
     Quirk("Pinocchio's MJCF reader leaves geoms with contype = conaffinity = 0 out of the inertia",
           lambda spec: _named(_decorations(spec)) if _decorations(spec) else None, None),
-    Quirk("Pinocchio's MJCF reader ignores <option gravity> (it keeps (0, 0, -9.81))",
-          lambda spec: (f"gravity {' '.join(f'{x:g}' for x in spec.option.gravity)}"
-                        if tuple(spec.option.gravity) != PINOCCHIO_GRAVITY else None), _default_gravity),
+    Quirk("Pinocchio's MJCF reader ignores <option gravity> and <flag gravity> (it keeps (0, 0, -9.81))",
+          _gravity_read, _default_gravity),
 )
 
 
 COMPOSITE_CORIOLIS = ("Pinocchio's computeCoriolisMatrix is not a factorisation of its own bias forces on composite "
-                      "joints (C v + g != nonLinearEffects, Pinocchio issue 2053; Kawasaki's formula over them agrees)")
+                      "joints (C v + g != nonLinearEffects, Pinocchio issue 2053)")
 
 
 def ablations(robot) -> list:
@@ -170,9 +189,14 @@ def ablations(robot) -> list:
     composites = [b for b in dict.fromkeys(robot.description.joint_bodies)
                   if robot.description.joint_bodies.count(b) > 1]
     if composites:
-        cause = f"{COMPOSITE_CORIOLIS}: the bodies {', '.join(map(repr, composites[:4]))}" + (f"; {every}" if every else "")
-        out.append(Ablation(cause, {"kawasaki_coriolis": True}, "native",
-                            _reading(robot, [quirk for quirk, _ in found]) if found else None, "engine"))
+        bodies = f"the bodies {', '.join(map(repr, composites[:4]))}"
+        if robot.floating:              # Kawasaki's polarisation gives no Christoffel C for a body twist
+            out.append(Ablation(f"{COMPOSITE_CORIOLIS}; its build with one joint per coordinate (the canonical "
+                                f"build) agrees: {bodies}", {}, "canonical", None, "engine"))
+        else:
+            out.append(Ablation(f"{COMPOSITE_CORIOLIS}; Kawasaki's formula over its bias forces agrees: {bodies}"
+                                + (f"; {every}" if every else ""), {"kawasaki_coriolis": True}, "native",
+                                _reading(robot, [quirk for quirk, _ in found]) if found else None, "engine"))
     return out
 
 
