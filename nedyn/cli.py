@@ -40,6 +40,29 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"nedyn: error: {message} (see '{self.prog} --help')\n")
 
 
+def add_file_options(parser) -> None:
+    """The options of a model file that needs more than its path: a xacro file's arguments
+    and package path (``nedyn.load``'s args and package_path). nedyn check uses them too."""
+    parser.add_argument("--xacro-arg", metavar="NAME=VALUE", action="append", default=[],
+                        help="a xacro file's <xacro:arg> value (xacro's NAME:=VALUE); repeat for more")
+    parser.add_argument("--package-path", metavar="DIR", action="append", default=[],
+                        help="a folder to find the ROS packages of a xacro file's $(find PKG) in (searched with "
+                             "the file's own package and ROS_PACKAGE_PATH); repeat for more")
+
+
+def file_options(args) -> dict:
+    """nedyn.load's keyword arguments from ``add_file_options``' options (ValueError for a
+    --xacro-arg that is not NAME=VALUE)."""
+    values = {}
+    for text in getattr(args, "xacro_arg", None) or []:
+        name, sep, value = text.partition("=")
+        if not sep or not name.strip():
+            raise ValueError(f"--xacro-arg {text!r}: expected NAME=VALUE")
+        values[name.strip()] = value
+    paths = tuple(getattr(args, "package_path", None) or ())
+    return {k: v for k, v in (("args", values), ("package_path", paths)) if v}
+
+
 def _parser() -> tuple:
     """The parser, and the handlers of the plugin commands by name."""
     parser = _Parser(
@@ -47,9 +70,11 @@ def _parser() -> tuple:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     info = sub.add_parser("info", help="print a model's DH table, dynamic parameters and poses")
     info.add_argument("model", metavar="MODEL",
-                      help="a name that 'nedyn models' lists, or a path to a .toml or .urdf file")
+                      help="a name that 'nedyn models' lists, or a path to a .toml, .urdf, .xacro or MJCF .xml file")
+    add_file_options(info)
     ev = sub.add_parser("eval", help="evaluate one term of the dynamic model at one state")
     ev.add_argument("model", metavar="MODEL", help="a built-in name or a path")
+    add_file_options(ev)
     ev.add_argument("quantity", metavar="QUANTITY",
                     help="; ".join(f"{q.name} ({q.call}): {q.description}"
                                    for q in [*QUANTITIES.values(), *FRAME_QUANTITIES.values()]))
@@ -70,6 +95,7 @@ def _parser() -> tuple:
     sub.add_parser("models", help="list every model nedyn loads by name, with its joints and source")
     pl = sub.add_parser("plot", help="the lecture's figures of a rest-to-rest quintic motion (PNG files)")
     pl.add_argument("model", metavar="MODEL", help="a name or a path")
+    add_file_options(pl)
     pl.add_argument("--quintic", metavar=("Q0", "Q1"), nargs=2, required=True,
                     help='start and end positions, comma separated, degrees for revolute joints and '
                          'm for prismatic ones, e.g. --quintic "90,-180" "0,90"')
@@ -197,7 +223,7 @@ def main(argv=None) -> int:
     try:
         if args.command == "plot":
             _writable_out(args.out)
-        robot = load(args.model)
+        robot = load(args.model, **file_options(args))
         if args.command == "info":
             print(format_info(robot))
         elif args.command == "plot":

@@ -33,6 +33,19 @@ def _read_dh(path: Path, source: str = "", base: str | None = None) -> Robot:
     return robot_from_dh(read_dh_toml(path)).with_base_type(base or FIXED)
 
 
+def _read_xacro(path: Path, source: str = "", base: str | None = None, args: dict | None = None,
+                package_path=()) -> Robot:
+    """A xacro file expanded (``nedyn.xacro``), then read as URDF."""
+    import dataclasses as dc
+
+    from .urdf import read_urdf
+    from .urdf_tree import robot_from_urdf
+    from .xacro import expand
+    expansion, lint = expand(path, args, package_path)
+    robot = robot_from_urdf(read_urdf(path, expansion), source=source, base=base or FIXED)
+    return dc.replace(robot, lint=tuple(lint) + robot.lint) if lint else robot
+
+
 def _read_mjcf(path: Path, source: str = "", base: str | None = None) -> Robot:
     from .mjcf import read_mjcf
     return read_mjcf(path, source=source, base=base)
@@ -64,6 +77,7 @@ _READERS = {
     ".urdf": _read_urdf,
     ".xml": _read_xml,
     ".mjcf": _read_mjcf,
+    ".xacro": _read_xacro,
 }
 
 
@@ -72,13 +86,18 @@ def builtin_models() -> dict:
     return {e.name: e.path for e in catalogue().values() if e.origin == "nedyn"}
 
 
-def load(model: str | Path, base: str | None = None) -> Robot:
-    """Load a robot by name or from a file path (``.toml`` DH file, ``.urdf``, MJCF ``.xml``).
+def load(model: str | Path, base: str | None = None, args: dict | None = None, package_path=()) -> Robot:
+    """Load a robot by name or from a file path (``.toml`` DH file, ``.urdf``, ``.xacro``,
+    MJCF ``.xml``).
 
     base: ``"fixed"`` (the root link welded to the world) or ``"floating"`` (the root link
     a free body: q has 7 + n entries, velocities 6 + n; ``nedyn.robot`` has the
     coordinates); None (the default) is what the file says: fixed, but for an MJCF
     with a free joint (``nedyn.mjcf``).
+
+    args and package_path are a xacro file's: the values of its ``<xacro:arg>`` (name ->
+    value, xacro's ``name:=value``) and folders to find the packages of its ``$(find PKG)``
+    in (``nedyn.xacro``).
 
     Names are those of ``nedyn models``: the built-in DH models and the URDFs of the
     installed example-robot-data package (``"puma560"``, ``"ur5"``, ``"talos_reduced"``).
@@ -104,15 +123,15 @@ def load(model: str | Path, base: str | None = None) -> Robot:
     if not path.exists():
         raise ModelError(f"{path}: no such file")
     reader = _READERS.get(path.suffix.lower())
-    if reader is None and path.suffix.lower() == ".xacro":
-        raise ModelError(f"{path}: a xacro file: run xacro first (xacro {path.name} > "
-                         f"{path.name[:-len('.xacro')].removesuffix('.urdf')}.urdf)")
+    xacro = {"args": args, "package_path": tuple(package_path)} if reader is _read_xacro else {}
+    if reader is not _read_xacro and (args or package_path):
+        raise ValueError(f"{path}: args and package_path are for xacro files (.xacro), not {path.suffix!r} files")
     if reader is None:
         raise ModelError(f"{path}: unknown file type {path.suffix!r} (nedyn reads: {', '.join(_READERS)})")
     try:
         if entry is None:
-            return reader(path, base=base)
-        return reader(path, source=f"{entry.origin}: {entry.relative}", base=base)
+            return reader(path, base=base, **xacro)
+        return reader(path, source=f"{entry.origin}: {entry.relative}", base=base, **xacro)
     except OSError as e:
         raise ModelError(f"{path}: cannot read: {e.strerror}") from None
     except ValueError as e:

@@ -58,12 +58,14 @@ class URDFDescription:
     lines maps ("link" | "joint", name) to the element's line in the file.
     """
 
-    path: str
+    path: str           # the file as messages name it ("arm.urdf.xacro (expanded by xacro)" for a xacro file)
     name: str
     links: tuple
     joints: tuple
     lines: dict
     lint: tuple = ()    # warnings about the file as read (see the module docstring)
+    file: str | None = None         # the file read, if not path (a xacro file)
+    expansion: object = None        # a xacro file's nedyn.xacro.Expansion (its arguments and URDF text)
 
     def where(self, kind: str, name: str) -> str:
         """'file: joint 'x' (line N)', the prefix of error messages."""
@@ -136,11 +138,17 @@ def _read_joint(path: str, el):
     return _YourdfpyURDF._parse_joint(el)
 
 
-def read_urdf(path: str | Path) -> URDFDescription:
-    """Read a URDF file. Raises ModelError naming the file, the element and its line."""
-    path = str(path)
-    with open(path, "rb") as f:
-        data, lint = tolerated(f.read())
+def read_urdf(path: str | Path, expansion=None) -> URDFDescription:
+    """Read a URDF file, or the URDF text a xacro file expanded into (``nedyn.xacro.Expansion``:
+    messages then name the xacro file and the lines of its expansion). Raises ModelError
+    naming the file, the element and its line."""
+    file = str(path)
+    if expansion is not None:
+        path, (data, lint) = f"{file} (expanded by xacro)", tolerated(expansion.urdf.encode())
+    else:
+        path = file
+        with open(path, "rb") as f:
+            data, lint = tolerated(f.read())
     root = _parse(path, data)
     construct = _xacro_construct(root)
     if construct:
@@ -164,8 +172,8 @@ def read_urdf(path: str | Path) -> URDFDescription:
             lint_structure(kind, el, lint, unknown)
             out.append(reader(path, el))
     lint.extend(unknown_lint(unknown))
-    return URDFDescription(path=path, name=root.get("name"), links=tuple(links),
-                           joints=tuple(joints), lines=lines, lint=tuple(lint))
+    return URDFDescription(path=path, name=root.get("name"), links=tuple(links), joints=tuple(joints), lines=lines,
+                           lint=tuple(lint), file=file if expansion is not None else None, expansion=expansion)
 
 
 def tolerated(data: bytes) -> tuple:

@@ -119,8 +119,8 @@ class MujocoEngine(Engine):
 
     def ablations(self, robot, mode):
         out = []
-        if mode == "native" and robot.path and str(robot.path).lower().endswith(".urdf"):
-            dropped = massless_fused_links(stripped(str(robot.path)))
+        if mode == "native" and file_format(robot) == "urdf":
+            dropped = massless_fused_links(stripped(robot_urdf_path(robot, "MuJoCo")))
             if dropped:
                 names = ", ".join(repr(name) for name in dropped)
                 out.append(Ablation(f"MuJoCo's fusing of fixed links (compiler fusestatic) drops the inertia of "

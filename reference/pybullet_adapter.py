@@ -60,7 +60,7 @@ from nedyn.inertia_tensor import triangle_inequality_problem
 
 from .base import Ablation, Engine, Instance, Unsupported
 from .silence import silenced
-from .urdf_text import from_robot, robot_urdf_path, stripped, to_text, urdf_refusal
+from .urdf_text import file_format, from_robot, robot_urdf_path, stripped, to_text, urdf_refusal
 
 _ZERO_INERTIAL = ('<inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/>'
                   '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>')
@@ -225,9 +225,9 @@ class PybulletEngine(Engine):
         diagonalisation alone."""
         diagonalises = Ablation("PyBullet diagonalises inertia tensors numerically (agrees with them given in "
                                 "principal axes)", {"prediagonalise": True}, mode, None, "engine")
-        if not (mode == "native" and robot.path and str(robot.path).lower().endswith(".urdf")):
+        if not (mode == "native" and file_format(robot) == "urdf"):
             return [diagonalises]
-        path = str(robot.path)
+        path = robot_urdf_path(robot, "PyBullet")
         found = findings(stripped(path))
         zeroed = (lambda _: _with_inertias_zeroed(path, found.bad_inertia)) if found.bad_inertia else None
         faults = []          # (what PyBullet does, the repair that undoes it, the nedyn variant it needs)

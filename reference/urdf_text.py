@@ -31,13 +31,38 @@ def urdf_refusal(robot, engine: str, reads: tuple = ("urdf",)) -> str | None:
 
 
 def robot_urdf_path(robot, engine: str) -> str:
-    """The URDF file a robot was loaded from, or Unsupported for a DH robot."""
+    """The URDF file a robot was loaded from (a xacro file's expansion, written to a
+    temporary file: engines read URDF files), or Unsupported for a robot of another format."""
     from .base import Unsupported
 
     reason = urdf_refusal(robot, engine)
     if reason is not None:
         raise Unsupported(reason)
-    return str(robot.path)
+    expansion = getattr(robot.description, "expansion", None)
+    return _expanded_file(expansion) if expansion is not None else str(robot.path)
+
+
+_EXPANDED: dict = {}        # (xacro file, its arguments) -> the temporary URDF file of its expansion
+
+
+def _expanded_file(expansion) -> str:
+    """A temporary URDF file holding a xacro file's expansion (one per expansion and
+    process, removed at exit)."""
+    import atexit
+    import os
+    import shutil
+    import tempfile
+
+    key = (expansion.path, tuple(sorted(expansion.args.items())), expansion.package_path)
+    if key not in _EXPANDED:
+        folder = tempfile.mkdtemp(prefix="nedyn-xacro-")
+        atexit.register(shutil.rmtree, folder, True)
+        name = os.path.basename(expansion.path).removesuffix(".xacro")
+        path = os.path.join(folder, name if name.endswith(".urdf") else f"{name}.urdf")
+        with open(path, "w") as f:
+            f.write(expansion.urdf)
+        _EXPANDED[key] = path
+    return _EXPANDED[key]
 
 
 def stripped(path: str) -> etree._Element:

@@ -101,13 +101,13 @@ def split_spec(spec, base: str | None = None) -> tuple:
     return text, base
 
 
-def build_case(spec, samples: int, seed: int, base: str | None = None) -> Case:
+def build_case(spec, samples: int, seed: int, base: str | None = None, **file_options) -> Case:
     """The case of a model name or path, its base fixed, floating or as the file says
     (``split_spec``); a floating case is labelled "NAME@floating" and seeded by that label,
-    and an MJCF whose free joint is welded "NAME@fixed". Raises nedyn.ModelError for a
-    model that cannot be read."""
+    and an MJCF whose free joint is welded "NAME@fixed". file_options: a xacro file's args
+    and package_path (``nedyn.load``). Raises nedyn.ModelError for a model that cannot be read."""
     model, base = split_spec(spec, base)
-    robot = nedyn.load(model, base=base)
+    robot = nedyn.load(model, base=base, **file_options)
     label = model if model in catalogue() else robot.name
     welded = getattr(robot.description, "free_welded", False)
     if robot.floating or welded:

@@ -16,6 +16,8 @@ import signal
 import sys
 from typing import TYPE_CHECKING, NamedTuple
 
+from nedyn.cli import add_file_options, file_options
+
 from .. import registry
 
 if TYPE_CHECKING:
@@ -30,6 +32,7 @@ def add_check_arguments(ck: argparse.ArgumentParser) -> None:
     ck.add_argument("models", metavar="MODEL", nargs="*",
                     help="names or paths (default: the configured set, else every model 'nedyn models' lists "
                          "that nedyn loads)")
+    add_file_options(ck)
     ck.add_argument("--config", metavar="FILE",
                     help="the configuration (default: [tool.nedyn.check] of ./pyproject.toml, if it has one)")
     ck.add_argument("--engines", metavar="NAME[,NAME...]", help=", ".join(registry.names()))
@@ -177,7 +180,7 @@ def _validated(args) -> tuple:
                         args.baseline or (config.baseline if not args.models else None), growth, shard)
     old = outputs_checked(args, settings)
     if args.models:
-        cases = unique_labels([build_case(m, samples, seed, args.base) for m in args.models])
+        cases = unique_labels([build_case(m, samples, seed, args.base, **file_options(args)) for m in args.models])
     else:
         base = args.base or config.base
         cases = [c for c in default_cases(samples, seed, (base,) if base else ("fixed", "floating"))

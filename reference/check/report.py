@@ -18,6 +18,8 @@ import nedyn
 from nedyn.kinematics import root_pose
 from nedyn.quantities import QUANTITIES
 
+from nedyn.cli import file_options
+
 from .. import registry
 from . import files, output
 from .compare import IDENTITY_ENGINE, SELF_CHECKS
@@ -247,7 +249,7 @@ def results_from_json(text: str, where: str) -> tuple:
     results = []
     for label, model in doc["models"].items():
         try:
-            case = build_case(model["card"]["spec"], samples, doc["seed"])
+            case = build_case(model["card"]["spec"], samples, doc["seed"], **file_options(args))
         except (nedyn.ModelError, KeyError):
             case = None
         results.append(ModelResult(label, by_model.get(label, []), model["lint"], model["card"], case))
