@@ -47,7 +47,8 @@ def add_file_options(parser) -> None:
                         help="a xacro file's <xacro:arg> value (xacro's NAME:=VALUE); repeat for more")
     parser.add_argument("--package-path", metavar="DIR", action="append", default=[],
                         help="a folder to find the ROS packages of a xacro file's $(find PKG) in (searched with "
-                             "the file's own package and ROS_PACKAGE_PATH); repeat for more")
+                             "the file's own package and ROS_PACKAGE_PATH), or NAME=DIR: DIR is the package NAME; "
+                             "repeat for more")
 
 
 def file_options(args) -> dict:

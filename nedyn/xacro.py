@@ -12,6 +12,8 @@ the including file (its ``from_file`` fails on rtbdata's xarm6.xacro).
 ``package.xml`` naming PKG in the xacro file's folder or one above it (its own
 package), then in the folders of ``package_path`` and of ``ROS_PACKAGE_PATH`` (ROS 1,
 searched recursively), then ``<prefix>/share/PKG`` of ``AMENT_PREFIX_PATH`` (ROS 2).
+A ``package_path`` entry ``NAME=DIR`` says that DIR is the package NAME, for package
+folders shipped without their package.xml (robotics-toolbox-python's rtbdata).
 
 An argument given that the file never declares nor reads is refused (xacro itself
 ignores it, so a misspelt name would silently take the default). Errors are ModelError
@@ -61,12 +63,16 @@ class PackageFinder:
 
     def __init__(self, xacro_file: Path, package_path=()):
         self.start = xacro_file.resolve().parent
-        self.roots = [Path(p) for p in package_path]
+        #: NAME=DIR entries: the package NAME is DIR (a package folder without a package.xml)
+        self.named = dict(str(p).split("=", 1) for p in package_path if "=" in str(p))
+        self.roots = [Path(p) for p in package_path if "=" not in str(p)]
         self.roots += [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
         self.prefixes = [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
         self.searched: list = []
 
     def find(self, name: str) -> str:
+        if name in self.named:
+            return str(Path(self.named[name]).resolve())
         for folder in [self.start, *self.start.parents]:
             if (folder / "package.xml").is_file() and _package_name(folder / "package.xml") == name:
                 return str(folder)
@@ -156,6 +162,8 @@ def expand(path, args: dict | None = None, package_path=()) -> tuple:
         raise ModelError(f"{_current(xacro, path)}: line {e.lineno}: invalid XML: {e}") from None
     except Exception as e:       # xacro raises XacroException, NameError, ArgException, ...
         raise ModelError(_located(xacro, path, e)) from None
+    finally:                     # xacro keeps its file stack in a global: leave none for its next user
+        xacro.filestack, xacro.macrostack = None, None
     unknown = sorted(set(args or {}) - given.asked)
     if unknown:                         # xacro itself ignores them: a misspelt name would go unnoticed
         declared = sorted(given.asked)
@@ -177,43 +185,35 @@ def _current(xacro, path: Path) -> str:
 
 def _located(xacro, path: Path, error: Exception) -> str:
     """The one-line message of an expansion error: the file, the line, what is wrong."""
+    inner = getattr(error, "exc", None)         # xacro wraps what it caught: XacroException(exc=...)
+    if isinstance(inner, PackageNotFound):
+        error = inner
     message = " ".join(str(error).split()) or type(error).__name__
-    name = type(error).__name__
-    if name == "ArgException":
-        message = f"undefined argument {str(error)!r} (give it: args={{{str(error)!r}: ...}} or --xacro-arg " \
-                  f"{error}=VALUE)"
-    if isinstance(error, PackageNotFound) or "PackageNotFound" in name:
-        message = str(error)
+    argument = re.search(r"Undefined substitution argument (\S+)", message)
+    if argument:
+        message = (f"undefined argument {argument.group(1)!r} (give it: args={{{argument.group(1)!r}: ...}} or "
+                   f"--xacro-arg {argument.group(1)}=VALUE)")
     missing = re.match(r"No such file or directory: (\S+)", message)
     if missing:
         message = f"no such file to include: {missing.group(1)}" + (
             " (xacro resolves $(find PKG) in an include, not package://)" if "package://" in missing.group(1) else "")
     current = _current(xacro, path)
-    line = _line_of(current, error, message)
+    line = _line_of(current, message)
     return f"{current}: {f'line {line}: ' if line else ''}xacro: {message}"
 
 
-def _line_of(file: str, error: Exception, message: str) -> int | None:
-    """The first line of the file holding what the error names, or None."""
+def _line_of(file: str, message: str) -> int | None:
+    """The first line of the file holding what the message names, or None."""
     try:
         lines = Path(file).read_text(errors="replace").splitlines()
     except OSError:
         return None
-    missing = re.search(r"no such file to include: (\S+)", message)
-    undefined = re.search(r"name '([^']+)' is not defined", message)
-    package = re.search(r"package '([^']+)' not found", message)
-    if missing:
-        wanted = [os.path.basename(missing.group(1)), "include"]
-    elif undefined:
-        wanted = [undefined.group(1)]
-    elif type(error).__name__ == "ArgException":
-        wanted = [f"arg {error}", f"'{error}'", f'"{error}"']
-        return next((k for k, text in enumerate(lines, 1) if any(w in text for w in wanted)), None)
-    elif package:
-        wanted = [package.group(1)]
-    else:
-        quoted = re.findall(r"'([^']+)'|\"([^\"]+)\"", message)
-        wanted = [next(x for x in q if x) for q in quoted][:1]
-    if not wanted:
-        return None
-    return next((k for k, text in enumerate(lines, 1) if all(w in text for w in wanted)), None)
+    patterns = ((r"no such file to include: (\S+)", lambda m: [os.path.basename(m.group(1)), "include"]),
+                (r"name '([^']+)' is not defined", lambda m: [m.group(1)]),
+                (r"undefined argument '([^']+)'", lambda m: [f"arg {m.group(1)}"]),
+                (r"package '([^']+)' not found", lambda m: [m.group(1)]))
+    for pattern, wanted in patterns:
+        found = re.search(pattern, message)
+        if found:
+            return next((k for k, text in enumerate(lines, 1) if all(w in text for w in wanted(found))), None)
+    return None

@@ -28,7 +28,7 @@ def _states(robot, seed=7, batch=5):
 def test_every_engine_answers_or_says_why_on_every_model():
     """Each engine in each mode either answers (inverse dynamics at a state) or raises
     Unsupported with a reason: never another exception. The table goes to the figures."""
-    table, counts, loaded = [], {}, []
+    table, counts, loaded, outcomes = [], {}, [], {}
     for name in catalogue():
         try:
             robot = nedyn.load(name)
@@ -44,13 +44,16 @@ def test_every_engine_answers_or_says_why_on_every_model():
                         state = instance.states("inverse_dynamics") or instance.states("gravity")
                         assert state, "published instance without figures"
                     else:
-                        q = np.zeros(robot.n)
-                        assert np.all(np.isfinite(instance.inverse_dynamics(q, q, q)))
+                        q, v = np.zeros(robot.nq), np.zeros(robot.nv)
+                        if robot.floating:      # an MJCF's free joint: the identity quaternion
+                            q[6] = 1.0
+                        assert np.all(np.isfinite(instance.inverse_dynamics(q, v, v)))
                 outcome = "answers"
             except reference.Unsupported as e:
                 assert str(e), (name, engine_name, mode)
                 outcome = "-"
             counts[engine_name, mode] = counts.get((engine_name, mode), 0) + (outcome == "answers")
+            outcomes[robot.path, engine_name, mode] = outcome
             row.append("x" if outcome == "answers" else "-")
         table.append(f"  {name:<28} " + " ".join(f"{c:^9}" for c in row))
     header = "  " + " " * 29 + " ".join(f"{e[:3] + '/' + m[:3]:^9}" for e, m in ENGINE_MODES)
@@ -58,8 +61,13 @@ def test_every_engine_answers_or_says_why_on_every_model():
     findings.LINES.extend([header] + table)
     findings.LINES.append("  answers: " + ", ".join(f"{e} {m} {k}" for (e, m), k in counts.items()))
     urdfs = [r for r in loaded if str(r.path).endswith(".urdf")]
+    mjcf = [r for r in loaded if str(r.path).endswith(".xml")]
     with_figures = [r for r in loaded if figures(r.name)]
-    assert counts["pinocchio", "native"] == len(urdfs)                        # every URDF nedyn loads
+    # every URDF nedyn loads, and the MJCF models but those with other moving bodies of the world, which
+    # Pinocchio's MJCF reader leaves out (tests/engines/test_mjcf_engines.py)
+    assert counts["pinocchio", "native"] == len(urdfs) + len(mjcf) - 7     # ball_in_cup, finger, manipulator, stacker,
+    #                                                                         pusher, pusher_v5, gymnasium_reacher
+    assert all(outcomes[r.path, "mujoco", "native"] == "answers" for r in mjcf)      # MuJoCo reads every one
     assert counts["rtb", "native"] == len(nedyn.builtin_models())             # every built-in DH model
     assert counts["published", "native"] == len(with_figures) >= 2            # puma560, planar2r
 

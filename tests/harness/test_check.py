@@ -180,7 +180,7 @@ def test_a_check_reads_each_model_once(tmp_path, monkeypatch, capsys):
     calls = tmp_path / "loads.txt"
     real = nedyn.loading.load
 
-    def counted(spec, base="fixed"):
+    def counted(spec, base=None):
         with open(calls, "a") as f:          # the forked engine processes append here too
             f.write(f"{spec}:{base}\n")
         return real(spec, base=base)
@@ -190,7 +190,7 @@ def test_a_check_reads_each_model_once(tmp_path, monkeypatch, capsys):
     status = main(["check", "ur5", "planar2r", "solo@floating", *FAST, "--report", str(tmp_path / "report")])
     capsys.readouterr()
     assert status == 0
-    assert sorted(calls.read_text().split()) == ["planar2r:fixed", "solo:floating", "ur5:fixed"]
+    assert sorted(calls.read_text().split()) == ["planar2r:None", "solo:floating", "ur5:None"]
 
 
 def test_a_model_whose_answers_overflow_fails_instead_of_agreeing(tmp_path):

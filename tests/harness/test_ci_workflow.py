@@ -137,7 +137,7 @@ def test_a_configuration_error_names_the_file_the_key_and_the_value(tmp_path, ca
     for text, message in (('samples = "8"\n', "[tool.nedyn.check] samples = '8': an integer >= 1"),
                           ('colour = 1\n', "[tool.nedyn.check] has no key 'colour'"),
                           ('models = ["nothing*"]\n', "select no model"),
-                          ('models = ["tag:arm"]\n', "no tag 'arm' (tags: dh, urdf, chain, tree, prismatic"),
+                          ('models = ["tag:arm"]\n', "no tag 'arm' (tags: dh, urdf, xacro, mjcf, chain, tree, prismatic"),
                           ('[[tool.nedyn.check.accepted]]\nmodel = "ur5"\n', "entry 1 has no reason"),
                           ('[[tool.nedyn.check.budgets]]\nbudget = 2\nreason = "x"\n',
                            "budget = 2: a number between 0 and 1")):

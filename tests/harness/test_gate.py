@@ -72,5 +72,8 @@ def test_gate_covers_every_model_nedyn_loads():
         except nedyn.ModelError:
             continue
     assert {"quadrotor_base@floating", "iris_simple@floating"} <= mobile
-    assert sorted(CASES) == sorted(set(catalogue()) - set(refused) | mobile)
+    # an MJCF model with a free joint is checked as its file says: floating
+    free = {name for name in set(catalogue()) - set(refused) if nedyn.load(name).floating}
+    assert {"ant", "fish", "humanoid_CMU"} <= free
+    assert sorted(CASES) == sorted(set(catalogue()) - set(refused) - free | mobile | {f"{n}@floating" for n in free})
     assert refused and all(name not in CASES for name in refused)

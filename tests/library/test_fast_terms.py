@@ -279,9 +279,10 @@ def test_accel_of_a_nan_state_is_nan_not_an_error():
 
 
 def loadable_catalogue():
+    """Every catalogue model nedyn loads, with a fixed base (an MJCF's free joint welded)."""
     for name in catalogue():
         try:
-            yield nedyn.load(name)
+            yield nedyn.load(name, base="fixed")
         except nedyn.ModelError:
             continue
 

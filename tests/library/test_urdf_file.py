@@ -194,10 +194,9 @@ def test_expanded_xacro_output_keeps_the_namespace_and_loads(tmp_path):
     assert nedyn.load(write(tmp_path, text)).lint == nedyn.load(write(tmp_path, VALID, "valid.urdf")).lint
 
 
-def test_a_xacro_file_by_its_suffix_is_refused_with_what_to_run(tmp_path):
-    with pytest.raises(nedyn.ModelError, match=r"arm\.urdf\.xacro: a xacro file: run xacro first "
-                                                r"\(xacro arm\.urdf\.xacro > arm\.urdf\)"):
-        nedyn.load(write(tmp_path, VALID, "arm.urdf.xacro"))
+def test_a_xacro_file_by_its_suffix_is_expanded_first(tmp_path):
+    """A .xacro file goes through xacro (tests/library/test_xacro.py), plain URDF in it too."""
+    assert nedyn.load(write(tmp_path, VALID, "arm.urdf.xacro")).joint_names == ("shoulder", "elbow", "slide")
 
 
 def test_blank_lines_before_the_xml_declaration_are_read_with_a_lint_warning(tmp_path):
