@@ -47,10 +47,19 @@ def _tree_lines(robot: Robot) -> list:
         rows.append([name, robot.joint_types[i], parent, " ".join(_g(x) for x in robot.axis[i]), xyz,
                      ", ".join(fused.get(i, [])),
                      f"{mimic[1]:g} * {mimic[0]} + {mimic[2]:g}" if mimic else ""])
+    if _is_mjcf(robot):
+        order = "MuJoCo's body order, as in the file; a body's joints in their order, each at its anchor"
+        return ([f"Kinematic tree ({order}; base: {robot.base_link!r})"]
+                + _table(["joint", "type", "parent joint", "axis", "anchor xyz [m]", "MuJoCo bodies on this body",
+                          "mimics (loaded as independent)"], rows))
     order = "joints depth first from the root link, children in declaration order"
     return ([f"Kinematic tree ({order}; base: link {robot.base_link!r})"]
             + _table(["joint", "type", "parent joint", "axis", "origin xyz [m]", "links on this body",
                       "mimics (loaded as independent)"], rows))
+
+
+def _is_mjcf(robot: Robot) -> bool:
+    return type(robot.description).__name__ == "MJCFDescription"
 
 
 def _link_frame_inertials(robot: Robot, i: int) -> tuple:
@@ -69,7 +78,9 @@ def _dynamics_lines(robot: Robot) -> list:
                      " ".join(_g(x) for x in (I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[1, 2], I[0, 2])),
                      _g(robot.motor_inertia[i]), _g(robot.gear_ratio[i]), _g(robot.viscous[i]),
                      f"{_g(robot.coulomb[i, 0])} {_g(robot.coulomb[i, 1])}"])
-    frame = "link frame i" if isinstance(robot.description, DHTable) else "child link frame, fused links included"
+    frame = ("link frame i" if isinstance(robot.description, DHTable) else
+             "the MuJoCo body's frame, welded bodies included; joints before a body's last: massless" if _is_mjcf(robot)
+             else "child link frame, fused links included")
     return ([f"Dynamic parameters ({frame}; inertia about the centre of mass; drives on the motor side)"]
             + _table(["joint", "mass [kg]", "com [m]", "Ixx Iyy Izz Ixy Iyz Ixz [kg m^2]",
                       "Jm [kg m^2]", "G", "B [N m s/rad]", "Tc+ Tc- [N m]"], rows))

@@ -228,8 +228,12 @@ def robot_from_spec(spec, path: str, source: str = "", base: str | None = None) 
             T_site = _pose(model.site_pos[s], model.site_quat[s])
             frames[name] = (k, T_k @ T_site)
             in_bodies[name] = (int(model.site_bodyid[s]), T_site)
-    if floating:            # the root frame first: it names the base (Robot.base_link)
+    # the base frame first: it names the base (Robot.base_link): the free body, floating or welded,
+    # else MuJoCo's world
+    if free_joint is not None:
         frames = {bname(free_body): frames.pop(bname(free_body)), **frames}
+    else:
+        frames = {bname(0): carrier[0], **frames}
     lint = warned + _unmodelled(mujoco, model, jname, bname, [b["joint"] for b in bodies])
     if free_joint is not None and not floating:
         lint.insert(0, f"free joint {jname(free_joint)!r} welded: body {bname(free_body)!r} fixed at its pose in "

@@ -97,6 +97,20 @@ class Comparison(NamedTuple):
     regressed: list     # sentences: what got worse
     improved: tuple = ()    # sentences: what got better (--update-baseline takes them in)
     accepted: tuple = ()    # sentences: what got worse, but the configuration accepts
+    new_models: tuple = ()  # models the baseline does not have at all (their records are all new)
+
+    def new_of_known_models(self) -> list:
+        """The new records of models the baseline has (the others are said per model)."""
+        return [k for k in self.new if k.rsplit("/", 3)[0] not in self.new_models]
+
+    def new_model_counts(self) -> list:
+        """(model, number of records) of each model the baseline does not have."""
+        counts: dict = {}
+        for k in self.new:
+            model = k.rsplit("/", 3)[0]
+            if model in self.new_models:
+                counts[model] = counts.get(model, 0) + 1
+        return list(counts.items())
 
     def lines(self) -> list:
         """What ``nedyn check --baseline`` prints."""
@@ -104,9 +118,14 @@ class Comparison(NamedTuple):
                f"{len(self.regressed)} regressed, {len(self.improved)} improved"
                + (f"; {len(self.not_checked)} baseline models not checked in this run" if self.not_checked else "")]
         out += [f"baseline: {c}" for c in self.changed]
-        out += [f"new: {k}" for k in self.new[:SHOWN]]
-        if len(self.new) > SHOWN:
-            out.append(f"new: ... and {len(self.new) - SHOWN} more")
+        if self.new_models:
+            names = [m for m, _ in self.new_model_counts()]
+            out.append(f"new: {len(names)} models the baseline does not have: {', '.join(names[:SHOWN])}"
+                       + (f" and {len(names) - SHOWN} more" if len(names) > SHOWN else ""))
+        known = self.new_of_known_models()
+        out += [f"new: {k}" for k in known[:SHOWN]]
+        if len(known) > SHOWN:
+            out.append(f"new: ... and {len(known) - SHOWN} more")
         out += [f"improved: {r}" for r in self.improved[:SHOWN]]
         if len(self.improved) > SHOWN:
             out.append(f"improved: ... and {len(self.improved) - SHOWN} more (--update-baseline takes them in)")
@@ -148,8 +167,9 @@ def compare(results, doc: dict, growth: float = ERROR_GROWTH, samples: int | Non
     for name, now in (("samples", samples), ("seed", seed)):
         if now is not None and doc.get(name) is not None and doc[name] != now:
             changed.append(f"--{name} {doc[name]} in the baseline, {now} in this run: the states differ")
+    new_models = tuple(dict.fromkeys(k.rsplit("/", 3)[0] for k in new if k.rsplit("/", 3)[0] not in baseline_models))
     return Comparison(matched, new, vanished, sorted(m for m in baseline_models if m not in checked), changed,
-                      regressed, improved, taken)
+                      regressed, improved, taken, new_models)
 
 
 def _change(r, before: dict, growth: float) -> tuple:

@@ -40,7 +40,9 @@ class Case:
         card = {"name": robot.name, "spec": self.spec, "file": str(robot.path) if robot.path else None,
                 "sha256": fingerprint(robot.path), "joints": robot.n, "types": robot.joint_summary,
                 "shape": "chain" if robot.is_chain else "tree", "mass": mass, "source": robot.source,
-                **({"base": "floating", "root_mass": robot.root_mass} if robot.floating else {})}
+                **({"base": "floating", "root_mass": robot.root_mass} if robot.floating else {}),
+                **({"xacro_args": expansion.args} if (expansion := getattr(robot.description, "expansion", None))
+                   and expansion.args else {})}
         return {**card, "tags": sorted(tags(card))}
 
     @property

@@ -342,6 +342,10 @@ def _reproduce(result, command: list, folder: str) -> str:
         argv += ["--engines", args.engines]
     if args is not None and args.mode not in (None, "both"):
         argv += ["--mode", args.mode]
+    for option, values in (("--xacro-arg", getattr(args, "xacro_arg", None)),
+                           ("--package-path", getattr(args, "package_path", None))):
+        for value in values or ():
+            argv += [option, value]
     argv += ["--samples", str(result.case.samples), "--seed", str(result.case.seed),
              "--report", f"{os.path.normpath(folder)}-{_slug(result.model)}"]
     return shlex.join(argv)
