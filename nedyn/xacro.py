@@ -172,8 +172,8 @@ def expand(path, args: dict | None = None, package_path=()) -> tuple:
                          f"{', '.join(declared) or 'none'})")
     lint = [f"xacro: {line.strip()}" for line in told.getvalue().splitlines()
             if line.strip() and not line.startswith(("when processing", "included from", "in file"))]
-    expansion = Expansion(str(path), dict(args or {}), tuple(str(p) for p in package_path),
-                          doc.toprettyxml(indent="  "))
+    expansion = Expansion(str(path), {str(k): str(v) for k, v in (args or {}).items()},
+                          tuple(str(p) for p in package_path), doc.toprettyxml(indent="  "))
     return expansion, lint
 
 
