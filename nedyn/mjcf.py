@@ -112,10 +112,6 @@ def _one_line(text: str) -> str:
     return "; ".join(line.strip() for line in text.splitlines() if line.strip())
 
 
-def _name(mujoco, model, kind, index: int, fallback: str) -> str:
-    return mujoco.mj_id2name(model, kind, index) or f"{fallback}{index}"
-
-
 def _pose(pos, quat) -> np.ndarray:
     """The 4x4 transform of a MuJoCo position and unit quaternion (w, x, y, z)."""
     w, x, y, z = np.asarray(quat, dtype=float) / np.linalg.norm(quat)
@@ -151,108 +147,25 @@ def robot_from_spec(spec, path: str, source: str = "", base: str | None = None) 
     specs to test what an engine's reading of the file changes)."""
     mujoco = _mujoco()
     model, warned = compile_spec(spec, path)
-    J, B = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_BODY
-    jname = lambda j: _name(mujoco, model, J, j, "joint")      # noqa: E731
-    bname = lambda b: _name(mujoco, model, B, b, "body")       # noqa: E731
-    types = [int(t) for t in model.jnt_type]
-    for j, t in enumerate(types):
-        if t == _BALL:
-            raise ModelError(f"{path}: joint {jname(j)!r} of body {bname(model.jnt_bodyid[j])!r} is a ball joint "
-                             "(nedyn has no spherical joint)")
-    free = [j for j, t in enumerate(types) if t == _FREE]
-    if len(free) > 1:
-        raise ModelError(f"{path}: {len(free)} free joints ({', '.join(repr(jname(j)) for j in free)}): nedyn's "
-                         "floating base is one free root body")
-    free_joint = free[0] if free else None
-    if free_joint is not None:
-        fb = int(model.jnt_bodyid[free_joint])
-        if model.body_parentid[fb] != 0 or model.body_jntnum[fb] != 1:
-            raise ModelError(f"{path}: free joint {jname(free_joint)!r} of body {bname(fb)!r}: nedyn's floating base "
-                             "is a body of the world with the free joint as its only joint")
-        others = [b for b in range(1, model.nbody)
-                  if model.body_parentid[b] == 0 and b != fb and model.body_dofnum[_subtree(model, b)].sum() > 0]
-        if others:
-            raise ModelError(f"{path}: free joint {jname(free_joint)!r} of body {bname(fb)!r} beside other moving "
-                             f"bodies of the world ({', '.join(repr(bname(b)) for b in others)}): nedyn's floating "
-                             "base is the one root of the tree")
-    if base == FLOATING and free_joint is None:
-        raise ModelError(f"{path}: base 'floating' asks for the file's free joint, and it has none (add <freejoint/> "
-                         "to the root body)")
+    names = _Names(mujoco, model)
+    free_joint = _free_joint(model, path, names, base)
     floating = free_joint is not None and base != FIXED
-    free_body = int(model.jnt_bodyid[free_joint]) if free_joint is not None else -2
-    # a welded free body is the fixed base, at its pose in the file: the world in its frame
-    base_pose = _pose(model.body_pos[free_body], model.body_quat[free_body]) if free_joint is not None and not floating \
-        else np.eye(4)
-
-    bodies: list = []       # per nedyn body: its MuJoCo joint, name, type, parent, placement, axis, ..., inertial parts
-    carrier = {0: (-1, np.linalg.inv(base_pose))}  # MuJoCo body -> (nedyn body, its frame's pose in that body's frame)
-    root_parts, frames, body_frames, in_bodies = [], {}, [], {}
-    for b in range(1, model.nbody):
-        parent_body, T = carrier[int(model.body_parentid[b])]
-        T = np.eye(4) if b == free_body else T @ _pose(model.body_pos[b], model.body_quat[b])
-        anchor = None
-        for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b]):
-            if types[j] == _FREE:
-                continue
-            if anchor is not None:              # the next joint acts in the frame the previous one moved
-                parent_body, T = len(bodies) - 1, _translation(-anchor)
-            anchor = np.array(model.jnt_pos[j])
-            limited = bool(model.jnt_limited[j])
-            dof = int(model.jnt_dofadr[j])
-            bodies.append({"joint": j, "name": jname(j), "parent": parent_body, "placement": T @ _translation(anchor),
-                           "type": PRISMATIC if types[j] == _SLIDE else (REVOLUTE if limited else CONTINUOUS),
-                           "axis": np.array(model.jnt_axis[j]), "offset": -float(model.qpos0[model.jnt_qposadr[j]]),
-                           "limits": tuple(model.jnt_range[j]) if limited else (-np.inf, np.inf),
-                           "armature": float(model.dof_armature[dof]), "damping": float(model.dof_damping[dof]),
-                           "parts": []})
-        carrier[b] = (len(bodies) - 1, _translation(-anchor)) if anchor is not None else (parent_body, T)
-        k, T_k = carrier[b]
-        on_root = floating and _welded_to(model, b, free_body)
-        if k >= 0 or on_root or not floating:     # a floating robot's frames are its own, not the world's
-            frames[bname(b)] = (k, T_k)
-            body_frames.append((bname(b), b))
-            in_bodies[bname(b)] = (b, np.eye(4))
-        mass, com, inertia = _body_inertia(model, b)
-        R = T_k[:3, :3]
-        part = (mass, R @ com + T_k[:3, 3], rotate_inertia(R, inertia))
-        if k >= 0:
-            bodies[k]["parts"].append(part)
-        elif on_root:
-            root_parts.append(part)
-    if not bodies and not floating:
+    tree = _Tree(model, names, int(model.jnt_bodyid[free_joint]) if free_joint is not None else None, floating)
+    if not tree.bodies and not floating:
         raise ModelError(f"{path}: model {spec.modelname or '(unnamed)'!r} has no hinge or slide joint")
-    for s in range(model.nsite):
-        k, T_k = carrier[int(model.site_bodyid[s])]
-        name = _name(mujoco, model, mujoco.mjtObj.mjOBJ_SITE, s, "site")
-        if name not in frames and (k >= 0 or not floating or _welded_to(model, int(model.site_bodyid[s]), free_body)):
-            T_site = _pose(model.site_pos[s], model.site_quat[s])
-            frames[name] = (k, T_k @ T_site)
-            in_bodies[name] = (int(model.site_bodyid[s]), T_site)
-    # the base frame first: it names the base (Robot.base_link): the free body, floating or welded,
-    # else MuJoCo's world
-    if free_joint is not None:
-        frames = {bname(free_body): frames.pop(bname(free_body)), **frames}
-    else:
-        frames = {bname(0): carrier[0], **frames}
-    lint = warned + _unmodelled(mujoco, model, jname, bname, [b["joint"] for b in bodies])
+    lint = warned + _unmodelled(mujoco, model, names, [b["joint"] for b in tree.bodies])
     if free_joint is not None and not floating:
-        lint.insert(0, f"free joint {jname(free_joint)!r} welded: body {bname(free_body)!r} fixed at its pose in "
-                       "the file (base 'fixed')")
+        lint.insert(0, f"free joint {names.joint(free_joint)!r} welded: body {names.body(tree.free_body)!r} fixed at "
+                       "its pose in the file (base 'fixed')")
+    bodies, n = tree.bodies, len(tree.bodies)
     inertials = [combine(b["parts"]) for b in bodies]
-    root = combine(root_parts) if root_parts else (0.0, np.zeros(3), np.zeros((3, 3)))
-    n = len(bodies)
-    T_body_link = np.tile(np.eye(4), (n, 1, 1))
-    for name, b in body_frames:             # the MuJoCo body's frame in the body of its last joint
-        k, T_k = frames[name]
-        if k >= 0 and bodies[k]["joint"] == model.body_jntadr[b] + model.body_jntnum[b] - 1:
-            T_body_link[k] = T_k
+    root = combine(tree.root_parts) if tree.root_parts else (0.0, np.zeros(3), np.zeros((3, 3)))
     gravity = np.zeros(3) if model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY else model.opt.gravity
-    description = MJCFDescription(path=path, model_name=spec.modelname, joint_ids=tuple(b["joint"] for b in bodies),
-                                  joint_bodies=tuple(bname(int(model.jnt_bodyid[b["joint"]])) for b in bodies),
-                                  free_joint=jname(free_joint) if free_joint is not None else None,
-                                  free_welded=free_joint is not None and not floating, nv=int(model.nv),
-                                  frames_in_bodies=in_bodies)
-    ee = _end_effector(bodies, frames, body_frames)
+    description = MJCFDescription(
+        path=path, model_name=spec.modelname, joint_ids=tuple(b["joint"] for b in bodies),
+        joint_bodies=tuple(names.body(int(model.jnt_bodyid[b["joint"]])) for b in bodies),
+        free_joint=names.joint(free_joint) if free_joint is not None else None,
+        free_welded=free_joint is not None and not floating, nv=int(model.nv), frames_in_bodies=tree.in_bodies)
     return Robot(
         name=spec.modelname or path.rsplit("/", 1)[-1].rsplit(".", 1)[0],
         joint_names=[b["name"] for b in bodies],
@@ -265,25 +178,161 @@ def robot_from_spec(spec, path: str, source: str = "", base: str | None = None) 
         mass=[m for m, _, _ in inertials],
         com=[c for _, c, _ in inertials] or np.zeros((0, 3)),
         inertia_com=[I for _, _, I in inertials] or np.zeros((0, 3, 3)),
-        T_body_link=T_body_link,
+        T_body_link=tree.body_links(),
         motor_inertia=[b["armature"] for b in bodies],
         gear_ratio=np.ones(n),
         viscous=[b["damping"] for b in bodies],
         coulomb=np.zeros((n, 2)),
         limits=[b["limits"] for b in bodies] or np.zeros((0, 2)),
         gravity=np.array(gravity, dtype=float),
-        base=base_pose,
+        base=tree.base_pose,
         source=source or path,
         path=path,
         description=description,
         lint=tuple(lint),
-        frames=frames,
-        ee_frame=ee,
+        frames=tree.frames,
+        ee_frame=_end_effector(bodies, tree.frames, tree.body_frames),
         base_type=FLOATING if floating else FIXED,
         root_mass=root[0],
         root_com=root[1],
         root_inertia_com=root[2],
     )
+
+
+class _Names:
+    """The names of a compiled model's joints, bodies, sites and tendons; an unnamed one is
+    ``joint<id>``, ``body<id>``, ... (MuJoCo's ids)."""
+
+    def __init__(self, mujoco, model):
+        self.mujoco, self.model = mujoco, model
+
+    def _of(self, kind, index: int, fallback: str) -> str:
+        return self.mujoco.mj_id2name(self.model, kind, index) or f"{fallback}{index}"
+
+    def joint(self, j: int) -> str:
+        return self._of(self.mujoco.mjtObj.mjOBJ_JOINT, j, "joint")
+
+    def body(self, b: int) -> str:
+        return self._of(self.mujoco.mjtObj.mjOBJ_BODY, b, "body")
+
+    def site(self, k: int) -> str:
+        return self._of(self.mujoco.mjtObj.mjOBJ_SITE, k, "site")
+
+    def tendon(self, t: int) -> str:
+        return self._of(self.mujoco.mjtObj.mjOBJ_TENDON, t, "tendon")
+
+
+def _free_joint(model, path: str, names: _Names, base: str | None) -> int | None:
+    """The file's free joint (None), after the refusals: ball joints, several free joints,
+    a free joint beside other moving bodies of the world, base "floating" without one."""
+    types = [int(t) for t in model.jnt_type]
+    for j, t in enumerate(types):
+        if t == _BALL:
+            raise ModelError(f"{path}: joint {names.joint(j)!r} of body {names.body(model.jnt_bodyid[j])!r} is a ball "
+                             "joint (nedyn has no spherical joint)")
+    free = [j for j, t in enumerate(types) if t == _FREE]
+    if len(free) > 1:
+        raise ModelError(f"{path}: {len(free)} free joints ({', '.join(repr(names.joint(j)) for j in free)}): nedyn's "
+                         "floating base is one free root body")
+    if not free:
+        if base == FLOATING:
+            raise ModelError(f"{path}: base 'floating' asks for the file's free joint, and it has none (add "
+                             "<freejoint/> to the root body)")
+        return None
+    j, fb = free[0], int(model.jnt_bodyid[free[0]])
+    if model.body_parentid[fb] != 0 or model.body_jntnum[fb] != 1:     # MuJoCo's compiler refuses both, too
+        raise ModelError(f"{path}: free joint {names.joint(j)!r} of body {names.body(fb)!r}: nedyn's floating base is "
+                         "a body of the world with the free joint as its only joint")
+    others = [b for b in range(1, model.nbody)
+              if model.body_parentid[b] == 0 and b != fb and model.body_dofnum[_subtree(model, b)].sum() > 0]
+    if others:
+        raise ModelError(f"{path}: free joint {names.joint(j)!r} of body {names.body(fb)!r} beside other moving "
+                         f"bodies of the world ({', '.join(repr(names.body(b)) for b in others)}): nedyn's floating "
+                         "base is the one root of the tree")
+    return j
+
+
+class _Tree:
+    """nedyn's bodies of a compiled model, walked in MuJoCo's body order (module docstring):
+
+    - ``bodies``: per nedyn body, its MuJoCo joint, name, type, parent, placement, axis,
+      offset, limits, armature, damping and inertial parts (its body frame);
+    - ``frames``: every MuJoCo body and site as a nedyn frame (the base's first), and
+      ``in_bodies`` the same frames as MuJoCo has them: (MuJoCo body id, pose in its frame);
+    - ``root_parts``: the inertial parts of a floating root; ``base_pose``: a welded free
+      body's pose in the world (else the identity)."""
+
+    def __init__(self, model, names: _Names, free_body: int | None, floating: bool):
+        self.model, self.names, self.free_body, self.floating = model, names, free_body, floating
+        welded = free_body is not None and not floating
+        self.base_pose = _pose(model.body_pos[free_body], model.body_quat[free_body]) if welded else np.eye(4)
+        self.bodies, self.root_parts, self.frames, self.body_frames, self.in_bodies = [], [], {}, [], {}
+        #: MuJoCo body -> (nedyn body, the pose of the MuJoCo body's frame in that body's frame)
+        self.carrier = {0: (-1, np.linalg.inv(self.base_pose))}
+        for b in range(1, model.nbody):
+            self._body(b)
+        self._sites()
+        base = free_body if free_body is not None else 0        # the base frame first: Robot.base_link
+        name = names.body(base)
+        self.frames = {name: self.frames.pop(name, self.carrier[base]), **self.frames}
+
+    def _welded_to_root(self, b: int) -> bool:
+        return self.floating and _welded_to(self.model, b, self.free_body)
+
+    def _body(self, b: int) -> None:
+        model = self.model
+        parent_body, T = self.carrier[int(model.body_parentid[b])]
+        T = np.eye(4) if b == self.free_body else T @ _pose(model.body_pos[b], model.body_quat[b])
+        anchor = None
+        for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b]):
+            if model.jnt_type[j] == _FREE:
+                continue
+            if anchor is not None:              # the next joint acts in the frame the previous one moved
+                parent_body, T = len(self.bodies) - 1, _translation(-anchor)
+            anchor = np.array(model.jnt_pos[j])
+            self.bodies.append(self._joint(j, parent_body, T @ _translation(anchor)))
+        self.carrier[b] = (len(self.bodies) - 1, _translation(-anchor)) if anchor is not None else (parent_body, T)
+        k, T_k = self.carrier[b]
+        if k >= 0 or not self.floating or self._welded_to_root(b):     # a floating robot's frames are its own
+            self.frames[self.names.body(b)] = (k, T_k)
+            self.body_frames.append((self.names.body(b), b))
+            self.in_bodies[self.names.body(b)] = (b, np.eye(4))
+        mass, com, inertia = _body_inertia(model, b)
+        R = T_k[:3, :3]
+        part = (mass, R @ com + T_k[:3, 3], rotate_inertia(R, inertia))
+        if k >= 0:
+            self.bodies[k]["parts"].append(part)
+        elif self._welded_to_root(b):
+            self.root_parts.append(part)
+
+    def _joint(self, j: int, parent: int, placement: np.ndarray) -> dict:
+        model = self.model
+        limited, dof = bool(model.jnt_limited[j]), int(model.jnt_dofadr[j])
+        kind = PRISMATIC if model.jnt_type[j] == _SLIDE else (REVOLUTE if limited else CONTINUOUS)
+        return {"joint": j, "name": self.names.joint(j), "parent": parent, "placement": placement, "type": kind,
+                "axis": np.array(model.jnt_axis[j]), "offset": -float(model.qpos0[model.jnt_qposadr[j]]),
+                "limits": tuple(model.jnt_range[j]) if limited else (-np.inf, np.inf),
+                "armature": float(model.dof_armature[dof]), "damping": float(model.dof_damping[dof]), "parts": []}
+
+    def _sites(self) -> None:
+        model = self.model
+        for k in range(model.nsite):
+            b = int(model.site_bodyid[k])
+            body, T_body = self.carrier[b]
+            name = self.names.site(k)
+            if name not in self.frames and (body >= 0 or not self.floating or self._welded_to_root(b)):
+                T_site = _pose(model.site_pos[k], model.site_quat[k])
+                self.frames[name] = (body, T_body @ T_site)
+                self.in_bodies[name] = (b, T_site)
+
+    def body_links(self) -> np.ndarray:
+        """T_body_link (n, 4, 4): the MuJoCo body's frame in the nedyn body of its last joint."""
+        out = np.tile(np.eye(4), (len(self.bodies), 1, 1))
+        for name, b in self.body_frames:
+            k, T_k = self.frames[name]
+            if k >= 0 and self.bodies[k]["joint"] == self.model.body_jntadr[b] + self.model.body_jntnum[b] - 1:
+                out[k] = T_k
+        return out
 
 
 def _end_effector(bodies: list, frames: dict, body_frames: list) -> str:
@@ -315,7 +364,7 @@ def _subtree(model, root: int) -> np.ndarray:
     return np.array(ids, dtype=int)
 
 
-def _unmodelled(mujoco, model, jname, bname, joints: list) -> list:
+def _unmodelled(mujoco, model, names: _Names, joints: list) -> list:
     """The lint of what the file has and nedyn does not model, with the values."""
     lint = []
 
@@ -324,21 +373,20 @@ def _unmodelled(mujoco, model, jname, bname, joints: list) -> list:
 
     dofs = {int(model.jnt_dofadr[j]): j for j in joints}
     for label, values, unit, why in (
-            ("stiffness", [(jname(j), model.jnt_stiffness[j]) for j in joints], "N m/rad or N/m",
+            ("stiffness", [(names.joint(j), model.jnt_stiffness[j]) for j in joints], "N m/rad or N/m",
              "joint springs are not modelled: nedyn's u has no spring force"),
-            ("frictionloss", [(jname(j), model.dof_frictionloss[d]) for d, j in dofs.items()], "N m or N",
+            ("frictionloss", [(names.joint(j), model.dof_frictionloss[d]) for d, j in dofs.items()], "N m or N",
              "MuJoCo's dry friction is a constraint, not Coulomb's law: not modelled")):
         nonzero = [(name, float(v)) for name, v in values if v != 0]
         if nonzero:
             lint.append(f"joint {label} ({unit}) {listed(nonzero)}: {why}")
-    gravcomp = [(bname(b), float(model.body_gravcomp[b])) for b in range(1, model.nbody) if model.body_gravcomp[b]]
+    gravcomp = [(names.body(b), float(model.body_gravcomp[b])) for b in range(1, model.nbody) if model.body_gravcomp[b]]
     if gravcomp:
         lint.append(f"body gravcomp {listed(gravcomp)}: MuJoCo's gravity compensation is not modelled")
-    T = mujoco.mjtObj.mjOBJ_TENDON
     for key, label in (("tendon_stiffness", "stiffness"), ("tendon_damping", "damping"),
                        ("tendon_armature", "armature")):
         values = getattr(model, key, None)
-        nonzero = [(_name(mujoco, model, T, t, "tendon"), float(values[t])) for t in range(model.ntendon)
+        nonzero = [(names.tendon(t), float(values[t])) for t in range(model.ntendon)
                    if values is not None and values[t] != 0]
         if nonzero:
             lint.append(f"tendon {label} {listed(nonzero)}: tendons are not modelled")
