@@ -53,6 +53,9 @@ class Ablation(NamedTuple):
     #: function robot -> Robot (nedyn's reading of the file as the engine changed it)
     variant: object
     explains: str            # "engine" (a convention of the engine) or "reading" (the readings differ)
+    #: the quantities it can explain (None: any): a cause in one algorithm of the engine
+    #: must not excuse a disagreement elsewhere that the same rebuild happens to remove
+    quantities: frozenset | None = None
 
 
 class Engine:

@@ -128,8 +128,13 @@ def _canonical_model(pin, robot):
 class PinocchioInstance(Instance):
     def __init__(self, engine, robot, mode, pin, model, columns=None):
         """columns: (v index per dof, (q index, nq) per joint), when the joints are not
-        Pinocchio's of the same names (an MJCF file's composite joints)."""
+        Pinocchio's of the same names (an MJCF file's composite joints). A free flyer with a
+        joint placement other than the identity (an MJCF file's) takes its q relative to it:
+        nedyn's root pose is composed with the placement's inverse (``_config``)."""
         super().__init__(engine, robot, mode)
+        placement = model.jointPlacements[1] if robot.floating else None
+        self._root_placement_inverse = (placement.inverse() if placement is not None
+                                        and not placement.isIdentity() else None)
         self.pin, self.model, self.data = pin, model, model.createData()
         self._base = robot.nv - robot.n          # 6 with a floating base (the free flyer comes first), else 0
         if columns is None:
@@ -151,6 +156,9 @@ class PinocchioInstance(Instance):
         q = np.asarray(q)
         if self._base:
             qp[:7], q = q[:7], q[7:]
+            if self._root_placement_inverse is not None:     # the root pose relative to the placement
+                pose = self.pin.XYZQUATToSE3(qp[:7])
+                qp[:7] = self.pin.SE3ToXYZQUAT(self._root_placement_inverse * pose)
         for (index, nq), angle in zip(self._q, q + self._offset):
             if nq == 2:      # continuous joint: (cos, sin)
                 qp[index:index + 2] = np.cos(angle), np.sin(angle)

@@ -3,7 +3,13 @@ witness of nedyn's reading of MJCF, which nedyn does through MuJoCo's compiler.
 
 Its model and nedyn's joints:
 
-- The file's free joint is its free flyer, whose coordinates are nedyn's; the file's
+- The file's free joint is its free flyer, whose coordinates are nedyn's but for one
+  thing: its joint placement is the free body's pose in the file (4.1.0: a translation,
+  (0, 1, 1) on humanoid_CMU; 3.9.0: with the body's rotation, euler 90 0 0 there), and
+  its q is the pose relative to that placement, where MuJoCo's qpos (and nedyn's q) is
+  the body's pose in the world. The instance composes nedyn's root pose with the
+  placement's inverse (as the MuJoCo adapter reorders the quaternion): with 3.9.0 and
+  without it, humanoid_CMU's gravity was off by the rotation. The file's
   hinges and slides keep their names, and a body with several joints is one composite
   joint ``Composite_<first joint>`` whose coordinates are those joints' in their order.
 - It reads only the first body under ``<worldbody>``: a file with other moving bodies
@@ -172,6 +178,10 @@ COMPOSITE_CORIOLIS = ("Pinocchio's computeCoriolisMatrix is not a factorisation 
                       "joints (C v + g != nonLinearEffects, Pinocchio issue 2053)")
 
 
+#: the composite-joint ablations explain Pinocchio's Coriolis matrix, nothing else
+CORIOLIS_ONLY = frozenset({"coriolis_matrix"})
+
+
 def ablations(robot) -> list:
     """The quirks this MJCF file has, each an Ablation comparing Pinocchio with nedyn's
     reading of the file edited as Pinocchio reads it, then all of them together; with
@@ -192,11 +202,12 @@ def ablations(robot) -> list:
         bodies = f"the bodies {', '.join(map(repr, composites[:4]))}"
         if robot.floating:              # Kawasaki's polarisation gives no Christoffel C for a body twist
             out.append(Ablation(f"{COMPOSITE_CORIOLIS}; its build with one joint per coordinate (the canonical "
-                                f"build) agrees: {bodies}", {}, "canonical", None, "engine"))
+                                f"build) agrees: {bodies}", {}, "canonical", None, "engine", CORIOLIS_ONLY))
         else:
             out.append(Ablation(f"{COMPOSITE_CORIOLIS}; Kawasaki's formula over its bias forces agrees: {bodies}"
                                 + (f"; {every}" if every else ""), {"kawasaki_coriolis": True}, "native",
-                                _reading(robot, [quirk for quirk, _ in found]) if found else None, "engine"))
+                                _reading(robot, [quirk for quirk, _ in found]) if found else None, "engine",
+                                CORIOLIS_ONLY))
     return out
 
 

@@ -54,12 +54,16 @@ def _diagnose(found: list, case: Case, engine, mode: str) -> list:
     pending = {k for k, r in enumerate(found) if r.disagrees and r.cause is None}
     out = list(found)
     engine_class = type(engine)
-    for cause, options, rebuild_mode, compared, explains in ablations(engine, case.robot, mode) if pending else ():
+    for cause, options, rebuild_mode, compared, explains, quantities in (ablations(engine, case.robot, mode)
+                                                                        if pending else ()):
+        tried = {k for k in pending if quantities is None or found[k].quantity in quantities}
+        if not tried:
+            continue
         try:
             with engine_class(**options).load(case.robot, rebuild_mode) as instance:
                 if compared is not None:
                     instance.compared_robot = variant(case.robot, compared)
-                afters = {k: compare(instance, found[k].quantity, case.states, found[k].model) for k in pending}
+                afters = {k: compare(instance, found[k].quantity, case.states, found[k].model) for k in tried}
         except Unsupported:
             continue
         for k, after in afters.items():

@@ -132,3 +132,20 @@ def test_floating_mjcf_models_agree_with_pinocchio_natively():
         theirs = pin.inverse_dynamics(q, v, a)
     ours = nedyn.ne(robot.without_friction(), q, v, a)
     assert np.abs(theirs - ours).max() < 1e-12 * max(1.0, np.abs(ours).max())
+
+
+@pytest.mark.parametrize("name", ["humanoid_CMU", "dm_control_humanoid", "ant", "fish"])
+def test_pinocchios_free_flyer_is_placed_where_the_file_floats_the_body(name):
+    """Pinocchio's MJCF free flyer has the body's pose in the file as its joint placement
+    (humanoid_CMU: a translation (0, 1, 1) with 4.1.0, the body's rotation too with 3.9.0)
+    and its q relative to it; the instance composes nedyn's root pose with its inverse, so
+    that every body is where nedyn (and MuJoCo) put it."""
+    robot = nedyn.load(name)
+    rng = np.random.default_rng(2)
+    quaternion = rng.normal(size=4)
+    q = np.concatenate([rng.uniform(-1, 1, 3), quaternion / np.linalg.norm(quaternion), rng.uniform(-1, 1, robot.n)])
+    with reference.engine("pinocchio").load(robot, "native") as pin:
+        shared = [f for f in robot.description.frames_in_bodies if pin.frame_id(f) is not None]
+        assert robot.base_link in shared and len(shared) > robot.n // 2
+        for frame in shared:
+            assert np.abs(pin.frame_pose(q, frame) - nedyn.frame_pose(robot, q, frame)).max() < 1e-12, frame

@@ -210,3 +210,41 @@ def test_witnesses_against_nedyn_are_weighed_against_each_other(tmp_path, capsys
         assert gravity[0]["cause"].startswith("the witnesses contradict each other and none agrees with nedyn: "
                                               "witness_a native and witness_b native differ by 2e-06")
     assert all(r["status"] == "agree" for r in doc["records"] if r["quantity"] == "inverse_dynamics")
+
+
+class _BothWrong(NedynItselfEngine):
+    """Wrong on gravity and inverse dynamics (unless built right); its one ablation, the
+    engine built right, may explain inverse dynamics only."""
+
+    def __init__(self, right: bool = False):
+        super().__init__(wrong_by=0.0 if right else 1e-6)
+
+    def ablations(self, robot, mode):
+        from reference.base import Ablation
+        return [Ablation("a fault of its inverse dynamics alone", {"right": True}, mode, None, "engine",
+                         frozenset({"inverse_dynamics"}))]
+
+    def _open(self, robot, mode):
+        return _BothWrongInstance(self, robot, mode)
+
+
+class _BothWrongInstance(NedynItselfInstance):
+    def _inverse_dynamics(self, q, qd, qdd):
+        return nedyn.ne(self.robot, q, qd, qdd) * (1 + self.engine.wrong_by)
+
+
+def test_an_ablation_explains_only_the_quantities_it_names():
+    """A rebuild that happens to remove every disagreement is the cause of those it names only
+    (Pinocchio's composite-joint Coriolis ablation must not excuse its gravity)."""
+    from reference.check import build_case
+    from reference.check.compare import compare
+    from reference.check.run import _diagnose
+
+    case = build_case("ur5", 2, 0)
+    engine = _BothWrong()
+    with engine.load(case.robot, "canonical") as instance:
+        found = [compare(instance, q, case.states, case.label) for q in ("gravity", "inverse_dynamics")]
+    assert all(r.disagrees for r in found)
+    gravity, inverse = _diagnose(found, case, engine, "canonical")
+    assert inverse.cause.startswith("a fault of its inverse dynamics alone")
+    assert gravity.cause is None
