@@ -10,7 +10,10 @@ Traps handled (each with a test in tests/engines/test_engine_traps.py that fails
   compared with ``robot.without_friction()``.
 - crba fills the upper triangle in C++: M is symmetrised from it.
 - gravity is set from the robot (world gravity in the base frame), not left at
-  Pinocchio's default.
+  Pinocchio's default; but for an MJCF file, whose gravity is part of what Pinocchio reads.
+- native on an MJCF file: Pinocchio's own MJCF reader (``reference/pinocchio_mjcf.py``:
+  its composite joints, its free flyer's placement, and the ways it reads MJCF otherwise
+  than MuJoCo's compiler, each an ablation).
 - ``<mimic>`` is ignored (buildModelFromUrdf without mimic=True): mimic joints stay
   independent, as in nedyn.
 - A URDF without a robot name is refused by Pinocchio: Unsupported with its message.
