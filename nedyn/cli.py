@@ -24,7 +24,9 @@ from .loading import load
 from .quantities import EXPRESSED, FRAME_QUANTITIES, FRAMED, QUANTITIES, by_name
 
 PLUGINS = "nedyn.commands"
-_STATE_HELP = {"q": "joint positions, rad or m", "qd": "joint velocities (default 0)",
+_STATE_HELP = {"q": "joint positions, rad or m (a floating base: its position x y z and unit quaternion x y z w "
+                    "first, nq numbers)",
+               "qd": "joint velocities (default 0; a floating base: its twist v w in its frame first, nv numbers)",
                "qdd": "joint accelerations (default 0)", "u": "joint forces, N m or N (default 0)"}
 
 
@@ -51,6 +53,11 @@ def add_file_options(parser) -> None:
                              "repeat for more")
 
 
+def _add_base(parser) -> None:
+    parser.add_argument("--base", choices=("fixed", "floating"),
+                        help="the robot's base (default: as the file says: fixed, but an MJCF's free joint floats)")
+
+
 def file_options(args) -> dict:
     """nedyn.load's keyword arguments from ``add_file_options``' options (ValueError for a
     --xacro-arg that is not NAME=VALUE)."""
@@ -64,6 +71,14 @@ def file_options(args) -> dict:
     return {k: v for k, v in (("args", values), ("package_path", paths)) if v}
 
 
+def _load(args):
+    """The robot of ``nedyn info``, ``eval`` or ``plot``: the file's options, and --base."""
+    robot = load(args.model, base=getattr(args, "base", None), **file_options(args))
+    if args.command == "plot" and robot.floating:
+        raise UsageError(f"{robot.name!r} has a floating base, and plot draws fixed-base motions: give --base fixed")
+    return robot
+
+
 def _parser() -> tuple:
     """The parser, and the handlers of the plugin commands by name."""
     parser = _Parser(
@@ -73,9 +88,11 @@ def _parser() -> tuple:
     info.add_argument("model", metavar="MODEL",
                       help="a name that 'nedyn models' lists, or a path to a .toml, .urdf, .xacro or MJCF .xml file")
     add_file_options(info)
+    _add_base(info)
     ev = sub.add_parser("eval", help="evaluate one term of the dynamic model at one state")
     ev.add_argument("model", metavar="MODEL", help="a built-in name or a path")
     add_file_options(ev)
+    _add_base(ev)
     ev.add_argument("quantity", metavar="QUANTITY",
                     help="; ".join(f"{q.name} ({q.call}): {q.description}"
                                    for q in [*QUANTITIES.values(), *FRAME_QUANTITIES.values()]))
@@ -97,6 +114,7 @@ def _parser() -> tuple:
     pl = sub.add_parser("plot", help="the lecture's figures of a rest-to-rest quintic motion (PNG files)")
     pl.add_argument("model", metavar="MODEL", help="a name or a path")
     add_file_options(pl)
+    _add_base(pl)
     pl.add_argument("--quintic", metavar=("Q0", "Q1"), nargs=2, required=True,
                     help='start and end positions, comma separated, degrees for revolute joints and '
                          'm for prismatic ones, e.g. --quintic "90,-180" "0,90"')
@@ -125,8 +143,9 @@ def _numbers(values, n: int, option: str) -> np.ndarray:
 
 
 def _state(robot, quantity, args) -> dict:
-    """The state arrays the quantity takes, from --pose/--q and the other options (default 0)."""
-    n = robot.n
+    """The state arrays the quantity takes, from --pose/--q and the other options (default 0):
+    q of nq numbers, the others of nv (a floating base's coordinates first)."""
+    nq, nv = robot.nq, robot.nv
     given = [name for name in ("qd", "qdd", "u") if getattr(args, name) is not None]
     extra = [name for name in given if name not in quantity.inputs]
     if extra:
@@ -138,14 +157,16 @@ def _state(robot, quantity, args) -> dict:
             raise UsageError(f"model {robot.name!r} has no pose {args.pose!r} "
                              f"(poses: {', '.join(robot.poses) or 'none'})")
         q = np.array(robot.poses[args.pose])
+        if robot.floating:          # the root's pose in the pose, else at the origin, unrotated
+            q = np.concatenate([robot.root_poses.get(args.pose, (0, 0, 0, 0, 0, 0, 1)), q])
     elif args.q is not None:
-        q = _numbers(args.q, n, "q")
+        q = _numbers(args.q, nq, "q")
     else:
         raise UsageError("give the joint positions with --pose NAME or --q ...")
     state = {"q": q}
     for name in quantity.inputs[1:]:
         values = getattr(args, name)
-        state[name] = _numbers(values, n, name) if values else np.zeros(n)
+        state[name] = _numbers(values, nv, name) if values else np.zeros(nv)
     return state
 
 
@@ -201,7 +222,7 @@ def _writable_out(out: str) -> None:
 
 def _print_result(robot, quantity, value: np.ndarray) -> None:
     print(f"{robot.name}: {quantity.description}")
-    rows, columns = robot.joint_names, robot.joint_names
+    rows, columns = robot.dof_names, robot.dof_names
     if quantity.name in FRAMED:
         rows = ("x", "y", "z", "") if quantity.name == "frame_pose" else TWIST
         columns = {"frame_pose": ("", "", "", "p"), "cartesian_inertia": TWIST}.get(quantity.name, robot.dof_names)
@@ -224,7 +245,7 @@ def main(argv=None) -> int:
     try:
         if args.command == "plot":
             _writable_out(args.out)
-        robot = load(args.model, **file_options(args))
+        robot = _load(args)
         if args.command == "info":
             print(format_info(robot))
         elif args.command == "plot":

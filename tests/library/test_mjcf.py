@@ -214,3 +214,21 @@ def test_an_xml_urdf_reads_as_urdf(tmp_path):
 def test_read_spec_keeps_the_file_as_written():
     spec = read_spec(MJCF["cheetah"].path)
     assert spec.compiler.settotalmass == 14
+
+
+def test_the_command_line_evaluates_a_floating_mjcf_model_with_its_base_coordinates(capsys):
+    from nedyn.cli import main
+
+    q = ["0", "0", "0.5", "0", "0", "0", "1"] + ["0.1"] * 8           # ant: 7 base coordinates, 8 joints
+    assert main(["eval", "ant", "gravity", "--q", *q]) == 0
+    out = capsys.readouterr().out.splitlines()
+    robot = nedyn.load("ant")
+    assert out[0] == "ant: gravity term g(q)" and [line.split()[0] for line in out[1:4]] == ["base", "base", "base"]
+    expected = nedyn.gravity(robot, np.array(q, dtype=float))
+    assert np.allclose([float(line.split()[-1]) for line in out[1:]], expected, rtol=1e-6, atol=1e-12)
+    assert main(["eval", "ant", "gravity", "--base", "fixed", "--q", *q[7:]]) == 0
+    assert capsys.readouterr().out.splitlines()[1].startswith("hip_1")
+    assert main(["eval", "ant", "gravity", "--q", *q[7:]]) == 2
+    assert "expected 15 numbers, got 8" in capsys.readouterr().err
+    assert main(["plot", "ant", "--quintic", ",".join("0" * 8), ",".join("1" * 8), "--out", "unused"]) == 2
+    assert "give --base fixed" in capsys.readouterr().err
