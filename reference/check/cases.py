@@ -41,6 +41,7 @@ class Case:
                 "sha256": fingerprint(robot.path), "joints": robot.n, "types": robot.joint_summary,
                 "shape": "chain" if robot.is_chain else "tree", "mass": mass, "source": robot.source,
                 **({"base": "floating", "root_mass": robot.root_mass} if robot.floating else {}),
+                "format": model_format(robot),
                 **({"xacro_args": expansion.args} if (expansion := getattr(robot.description, "expansion", None))
                    and expansion.args else {})}
         return {**card, "tags": sorted(tags(card))}
@@ -48,6 +49,15 @@ class Case:
     @property
     def lint(self) -> list:
         return list(self.robot.lint)
+
+
+def model_format(robot) -> str | None:
+    """The format the model was read from: "dh", "urdf", "xacro", "mjcf" (None: built in code)."""
+    from ..urdf_text import file_format
+
+    if getattr(robot.description, "expansion", None) is not None:
+        return "xacro"
+    return file_format(robot)
 
 
 def fingerprint(path) -> str | None:

@@ -116,9 +116,9 @@ class Config:
 def tags(card: dict) -> set:
     """The tags of a model card: dh/urdf/xacro/mjcf (the file's format), chain/tree,
     prismatic, fixed/floating."""
-    path = str(card.get("file") or card.get("spec") or "").lower()
-    kind = "dh" if path.endswith(".toml") else "xacro" if path.endswith(".xacro") else \
-        "mjcf" if path.endswith((".xml", ".mjcf")) else "urdf"
+    path = str(card.get("file") or card.get("spec") or "").lower()      # a card of format 4 has no format
+    kind = card.get("format") or ("dh" if path.endswith(".toml") else "xacro" if path.endswith(".xacro") else
+                                  "mjcf" if path.endswith((".xml", ".mjcf")) else "urdf")
     out = {kind, card.get("shape", ""), card.get("base", "fixed")}
     if any(part.endswith("P") for part in (card.get("types") or "").split()):       # "5R 1P"
         out.add("prismatic")
