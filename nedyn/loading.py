@@ -36,14 +36,12 @@ def _read_dh(path: Path, source: str = "", base: str | None = None) -> Robot:
 def _read_xacro(path: Path, source: str = "", base: str | None = None, args: dict | None = None,
                 package_path=()) -> Robot:
     """A xacro file expanded (``nedyn.xacro``), then read as URDF."""
-    import dataclasses as dc
-
     from .urdf import read_urdf
     from .urdf_tree import robot_from_urdf
     from .xacro import expand
     expansion, lint = expand(path, args, package_path)
     robot = robot_from_urdf(read_urdf(path, expansion), source=source, base=base or FIXED)
-    return dc.replace(robot, lint=tuple(lint) + robot.lint) if lint else robot
+    return dataclasses.replace(robot, lint=tuple(lint) + robot.lint) if lint else robot
 
 
 def _read_mjcf(path: Path, source: str = "", base: str | None = None) -> Robot:
@@ -99,8 +97,9 @@ def load(model: str | Path, base: str | None = None, args: dict | None = None, p
     value, xacro's ``name:=value``) and folders to find the packages of its ``$(find PKG)``
     in (``nedyn.xacro``).
 
-    Names are those of ``nedyn models``: the built-in DH models and the URDFs of the
-    installed example-robot-data package (``"puma560"``, ``"ur5"``, ``"talos_reduced"``).
+    Names are those of ``nedyn models``: the built-in DH models, the URDFs of the
+    installed example-robot-data package and the MJCF models of the installed dm_control
+    and gymnasium packages (``"puma560"``, ``"ur5"``, ``"talos_reduced"``, ``"cheetah"``).
 
     Raises ModelError, naming the file, element and value, for anything it cannot load.
     """
