@@ -190,10 +190,13 @@ def test_the_page_command_reruns_the_model_as_the_run_did(tmp_path, capsys):
 
 def _spawn(tmp_path, fault: str, *argv):
     pidfile = tmp_path / "pids.txt"
+    # SIGINT as a terminal's Ctrl-C finds it: a test run started in the background of a
+    # non-interactive shell (nohup ... &) has SIGINT ignored, and its children inherit that
     process = subprocess.Popen([sys.executable, os.path.join(SUPPORT, "fault_engines.py"), fault, str(pidfile), "--",
                                 "ur5", "--engines", "fault", "--samples", "2", *argv],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+                               env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     while not (pidfile.exists() and pidfile.read_text().strip()):
         assert time.monotonic() < deadline and process.poll() is None, process.communicate()
