@@ -87,7 +87,7 @@ def _decorations(spec) -> list:
 
 
 def _named(geoms) -> str:
-    names = [repr(g.name) if g.name else f"#{g.id}" for g in geoms]
+    names = [repr(g.name) if g.name else f"one of body {g.parent.name!r}" for g in geoms]     # spec ids are -1
     return f"{len(names)} geom{'s' if len(names) > 1 else ''} (" + ", ".join(names[:4]) + (
         ", ..." if len(names) > 4 else "") + ")"
 
