@@ -48,11 +48,12 @@ import warnings
 import numpy as np
 
 from .errors import ModelError
+from .floating import rotation
 from .inertia_tensor import combine, rotate_inertia
 from .robot import CONTINUOUS, FIXED, FLOATING, PRISMATIC, REVOLUTE, Robot
 
 # MuJoCo's joint types (mjtJoint)
-_FREE, _BALL, _SLIDE, _HINGE = 0, 1, 2, 3
+_FREE, _BALL, _SLIDE = 0, 1, 2          # and 3, a hinge
 
 
 @dataclasses.dataclass(frozen=True)
@@ -61,12 +62,10 @@ class MJCFDescription:
     MuJoCo joint each nedyn joint is, and the free joint (and whether it was welded)."""
 
     path: str
-    model_name: str
     joint_ids: tuple            # MuJoCo joint id of each nedyn joint
     joint_bodies: tuple         # the MuJoCo body of each nedyn joint (several joints may share one)
     free_joint: str | None      # the name of the file's free joint, if it has one
     free_welded: bool           # True when base="fixed" welded the free joint's body
-    nv: int                     # MuJoCo's degrees of freedom of the file
     #: frame name -> (MuJoCo body id, the frame's pose in that body's frame): where MuJoCo has it
     frames_in_bodies: dict = dataclasses.field(default_factory=dict)
 
@@ -113,13 +112,11 @@ def _one_line(text: str) -> str:
 
 
 def _pose(pos, quat) -> np.ndarray:
-    """The 4x4 transform of a MuJoCo position and unit quaternion (w, x, y, z)."""
+    """The 4x4 transform of a MuJoCo position and unit quaternion (w, x, y, z; nedyn's
+    quaternions are scalar last)."""
     w, x, y, z = np.asarray(quat, dtype=float) / np.linalg.norm(quat)
     T = np.eye(4)
-    T[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                 [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                 [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
-    T[:3, 3] = pos
+    T[:3, :3], T[:3, 3] = rotation(np.array([x, y, z, w])), pos
     return T
 
 
@@ -162,10 +159,10 @@ def robot_from_spec(spec, path: str, source: str = "", base: str | None = None) 
     root = combine(tree.root_parts) if tree.root_parts else (0.0, np.zeros(3), np.zeros((3, 3)))
     gravity = np.zeros(3) if model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY else model.opt.gravity
     description = MJCFDescription(
-        path=path, model_name=spec.modelname, joint_ids=tuple(b["joint"] for b in bodies),
+        path=path, joint_ids=tuple(b["joint"] for b in bodies),
         joint_bodies=tuple(names.body(int(model.jnt_bodyid[b["joint"]])) for b in bodies),
         free_joint=names.joint(free_joint) if free_joint is not None else None,
-        free_welded=free_joint is not None and not floating, nv=int(model.nv), frames_in_bodies=tree.in_bodies)
+        free_welded=free_joint is not None and not floating, frames_in_bodies=tree.in_bodies)
     return Robot(
         name=spec.modelname or path.rsplit("/", 1)[-1].rsplit(".", 1)[0],
         joint_names=[b["name"] for b in bodies],
